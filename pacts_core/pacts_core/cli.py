@@ -1,0 +1,23 @@
+"""The `pacts` command: subcommands are registered by each package under `pacts.commands`."""
+
+import argparse
+import sys
+from importlib.metadata import entry_points
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pacts", description="PACTS skill stack")
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    # Entry points let sim_bridge and pacts_ros add verbs without pacts_core importing them.
+    for ep in sorted(entry_points(group="pacts.commands"), key=lambda e: e.name):
+        ep.load()(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
