@@ -21,6 +21,11 @@ setup(
     description="ROS 2 nodes, launch files, the pacts-ros CLI and the rclpy-free DDS transport.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": [
+            "pacts-ros = pacts_ros.cli:main",
+            "skill_node = pacts_ros.nodes.skill_node:main",
+            "planner_node = pacts_ros.nodes.planner_node:main",
+        ],
+        "pacts.commands": ["compose-eval = pacts_ros.compose_eval:register"],
     },
 )

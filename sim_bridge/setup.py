@@ -17,6 +17,7 @@ setup(
     description="Simulators, scripted experts, predicate oracles and the ROS bridge node.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [],
+        "console_scripts": ["sim_bridge_node = sim_bridge.bridge_node:main"],
+        "pacts.commands": ["record-demos = sim_bridge.record:register"],
     },
 )

@@ -10,7 +10,12 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True)
     # Entry points let sim_bridge and pacts_ros add verbs without pacts_core importing them.
     for ep in sorted(entry_points(group="pacts.commands"), key=lambda e: e.name):
-        ep.load()(subparsers)
+        try:
+            register = ep.load()
+        except ImportError as exc:  # one broken verb must not take the others down
+            print(f"pacts: verb '{ep.name}' unavailable: {exc}", file=sys.stderr)
+            continue
+        register(subparsers)
     return parser
 
 
