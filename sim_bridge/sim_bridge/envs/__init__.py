@@ -1,0 +1,9 @@
+"""Gymnasium ids of the simulators; entry points are strings, so nothing heavy loads here."""
+
+from gymnasium.envs.registration import register
+
+register(
+    id="PACTS/CubePacking-v0",
+    entry_point="sim_bridge.envs.cube_packing:CubePackingEnv",
+    max_episode_steps=400,
+)
