@@ -318,3 +318,25 @@ def test_unknown_column_and_video_key_errors(lossless):
         ds.frames(0, "action")
     with pytest.raises(IndexError, match="episode 3 out of range"):
         ds.episode(3)
+
+
+def test_add_frames_batch_equals_frame_by_frame(tmp_path):
+    episode = make_episodes(5, [9])[0]
+    with LeRobotWriter(tmp_path / "ds", fps=20, robot_type="t", features=features()) as w:
+        w.add_frames({k: v[:4] for k, v in episode.items()}, task="a")
+        w.add_frames({k: v[4:] for k, v in episode.items()}, task="b")
+        w.save_episode()
+    ds = LeRobotDataset(tmp_path / "ds")
+    np.testing.assert_array_equal(ds.episode(0)["action"], episode["action"])
+    np.testing.assert_array_equal(ds.episode(0)["task_index"], [0] * 4 + [1] * 5)
+    assert ds.tasks_of(0) == ["a", "b"]
+
+
+def test_add_frames_names_bad_frames(writer):
+    episode = make_episodes(6, [5])[0]
+    episode["action"][3, 1] = np.inf
+    with pytest.raises(LeRobotFormatError, match=r"'action' has NaN or inf at frame\(s\) \[3\]"):
+        writer.add_frames(episode, task="a")
+    episode["gripper"] = episode["gripper"][:4]
+    with pytest.raises(LeRobotFormatError, match="different lengths"):
+        writer.add_frames(episode, task="a")

@@ -236,8 +236,8 @@ class LeRobotWriter:
             tempfile.mkdtemp(prefix=f".{self.root.name}.partial-", dir=self.root.parent)
         )
         self._tasks: dict[str, int] = {}
-        self._episode_frames: list[dict[str, np.ndarray]] = []
-        self._episode_tasks: list[str] = []
+        self._pending: dict[str, list[np.ndarray]] = {k: [] for k in self.user_keys}
+        self._pending_tasks: list[str] = []
         self._columns: dict[str, list[np.ndarray]] = {
             k: [] for k in self.features if k not in self.video_keys
         }
@@ -263,6 +263,16 @@ class LeRobotWriter:
 
     def add_frame(self, frame: dict[str, Any], *, task: str) -> None:
         """Buffer one frame of the current episode; every user feature must be present."""
+        self._add(frame, task=task, count=None)
+
+    def add_frames(self, frames: dict[str, Any], *, task: str) -> None:
+        """Buffer T frames at once: each feature as an array [T, *shape] (faster than add_frame)."""
+        lengths = {k: len(v) for k, v in frames.items()}
+        if len(set(lengths.values())) > 1:
+            raise LeRobotFormatError(f"add_frames got features of different lengths {lengths}")
+        self._add(frames, task=task, count=next(iter(lengths.values()), 0))
+
+    def _add(self, frame: dict[str, Any], *, task: str, count: int | None) -> None:
         self._check_open()
         if not isinstance(task, str) or not task:
             raise LeRobotFormatError(f"task must be a non-empty string, got {task!r}")
@@ -274,20 +284,24 @@ class LeRobotWriter:
         missing = [k for k in self.user_keys if k not in frame]
         if missing:
             raise LeRobotFormatError(f"add_frame is missing feature(s) {missing}")
-        self._episode_frames.append({k: self._check_value(k, frame[k]) for k in self.user_keys})
-        self._episode_tasks.append(task)
+        checked = {k: self._check_value(k, frame[k], count) for k in self.user_keys}
+        for key, value in checked.items():
+            self._pending[key].append(value if count is not None else value[None])
+        self._pending_tasks.extend([task] * (1 if count is None else count))
 
-    def _check_value(self, key: str, value: Any) -> np.ndarray:
+    def _check_value(self, key: str, value: Any, count: int | None) -> np.ndarray:
+        """Validate one frame's value (count None) or a batch [count, *shape]; return a copy."""
         spec = self.features[key]
         array = np.asarray(value)
-        expected = tuple(spec["shape"])
+        leading = () if count is None else (count,)
+        expected = leading + tuple(spec["shape"])
         if spec["dtype"] == "video":
             if array.dtype != np.uint8:
                 raise LeRobotFormatError(
                     f"feature {key!r}: video frames must be uint8, got {array.dtype}"
                 )
-        elif spec["shape"] == [1] and array.shape == ():
-            array = array.reshape(1)
+        elif spec["shape"] == [1] and array.shape == leading:
+            array = array.reshape(expected)
         if array.shape != expected:
             raise LeRobotFormatError(
                 f"feature {key!r} has shape {array.shape}, expected {expected}"
@@ -299,9 +313,15 @@ class LeRobotWriter:
                 raise LeRobotFormatError(
                     f"feature {key!r} must be numeric ({dtype}), got {array.dtype}"
                 )
-            if not np.all(np.isfinite(array)):
-                bad = np.flatnonzero(~np.isfinite(array.astype(np.float64))).tolist()
-                raise LeRobotFormatError(f"feature {key!r} has NaN or inf at element(s) {bad}")
+            finite = np.isfinite(array)
+            if not finite.all():
+                bad = np.argwhere(~finite)
+                where = (
+                    f"element(s) {bad[:, 0].tolist()}"
+                    if count is None
+                    else f"frame(s) {np.unique(bad[:, 0])[:10].tolist()}"
+                )
+                raise LeRobotFormatError(f"feature {key!r} has NaN or inf at {where}")
             return array.astype(dtype)
         if dtype.startswith("int"):
             if not np.issubdtype(array.dtype, np.integer) or array.dtype == np.bool_:
@@ -316,17 +336,17 @@ class LeRobotWriter:
     def save_episode(self) -> int:
         """End the current episode (encode its video, compute its stats); return its index."""
         self._check_open()
-        if not self._episode_frames:
+        if not self._pending_tasks:
             raise LeRobotFormatError(
                 "save_episode() called with no frames added since the last episode"
             )
         index = len(self._episodes)
-        length = len(self._episode_frames)
+        length = len(self._pending_tasks)
         start = sum(e["length"] for e in self._episodes)
-        for task in self._episode_tasks:
+        for task in self._pending_tasks:
             self._tasks.setdefault(task, len(self._tasks))
         columns: dict[str, np.ndarray] = {
-            k: np.stack([f[k] for f in self._episode_frames]) for k in self.user_keys
+            k: np.concatenate(chunks) for k, chunks in self._pending.items()
         }
         frame_index = np.arange(length, dtype=np.int64)
         columns["timestamp"] = (frame_index / self.fps).astype(np.float32)
@@ -334,7 +354,7 @@ class LeRobotWriter:
         columns["episode_index"] = np.full(length, index, dtype=np.int64)
         columns["index"] = start + frame_index
         columns["task_index"] = np.array(
-            [self._tasks[t] for t in self._episode_tasks], dtype=np.int64
+            [self._tasks[t] for t in self._pending_tasks], dtype=np.int64
         )
         stats = {}
         for key, values in columns.items():
@@ -346,7 +366,7 @@ class LeRobotWriter:
                 self._columns[key].append(values)
         row: dict[str, Any] = {
             "episode_index": index,
-            "tasks": list(dict.fromkeys(self._episode_tasks)),
+            "tasks": list(dict.fromkeys(self._pending_tasks)),
             "length": length,
             "data/chunk_index": 0,
             "data/file_index": 0,
@@ -362,7 +382,8 @@ class LeRobotWriter:
         row["meta/episodes/file_index"] = 0
         self._episodes.append(row)
         self._episode_stats.append(stats)
-        self._episode_frames, self._episode_tasks = [], []
+        self._pending = {k: [] for k in self.user_keys}
+        self._pending_tasks = []
         return index
 
     def _encode(self, key: str, frames: np.ndarray, start: int) -> None:
@@ -388,9 +409,9 @@ class LeRobotWriter:
     def finalize(self) -> Path:
         """Write data, videos and meta, then move the dataset into place at `root`."""
         self._check_open()
-        if self._episode_frames:
+        if self._pending_tasks:
             raise LeRobotFormatError(
-                f"{len(self._episode_frames)} frame(s) not saved: call save_episode() first"
+                f"{len(self._pending_tasks)} frame(s) not saved: call save_episode() first"
             )
         if not self._episodes:
             raise LeRobotFormatError("finalize() called before any episode was saved")
