@@ -1,0 +1,103 @@
+"""The scripted CubePacking expert: success rate, smoothness, any subset and order of cubes."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+# Importing sim_bridge registers the gymnasium ids.
+from sim_bridge.experts.cube_packing import CubePackingExpert, CubePackingExpertConfig
+
+COLORS = ["red", "green", "blue", "yellow"]
+
+
+def rollout(env, seed: int, expert, order=None, packed=None):
+    """Reset env and expert, then roll the expert out until it is done or time runs out."""
+    obs, info = env.reset(seed=seed, options={"packed": packed} if packed else None)
+    expert.reset(env, order=order)
+    skills, actions, grippers = [], [], [obs[:3]]
+    while True:
+        action = expert.act(obs)
+        if expert.done:
+            break
+        skills.append(expert.skill)
+        actions.append(action)
+        obs, _, _, truncated, info = env.step(action)
+        grippers.append(obs[:3])
+        if truncated:
+            break
+    return info, skills, np.array(actions), np.array(grippers)
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = gym.make("PACTS/CubePacking-v0")
+    yield env
+    env.close()
+
+
+def test_expert_packs_all_cubes_in_20_seeded_episodes_smoothly(env):
+    # One episode takes ~0.5 s here, so 20 seeds keep this test near 10 s.
+    config = CubePackingExpertConfig()
+    successes, lengths = 0, []
+    for seed in range(20):
+        expert = CubePackingExpert(config=config, seed=seed)
+        info, skills, actions, grippers = rollout(env, seed, expert)
+        successes += info["success"]
+        lengths.append(len(actions))
+        # Each cube is one phase, in the expert's order.
+        assert list(dict.fromkeys(skills)) == [f"pack_{c}" for c in expert.order]
+        steps = np.linalg.norm(np.diff(actions[:, :3], axis=0), axis=1)
+        assert steps.max() <= config.max_speed / 20 + 1e-6  # bounded commanded speed
+        assert np.abs(np.diff(actions[:, 3])).max() <= config.command_rate + 1e-6
+        # The real gripper follows without jumps (weld lag adds a little to the command's 2 cm).
+        assert np.linalg.norm(np.diff(grippers, axis=0), axis=1).max() < 0.03
+    assert successes / 20 >= 0.98, f"{successes}/20 episodes succeeded"
+    # ~60-70 control steps per cube; all four finish well inside the 400-step limit.
+    assert 50 * 4 <= np.mean(lengths) <= 75 * 4 and max(lengths) < 330, lengths
+
+
+def test_expert_packs_a_given_subset_in_the_given_order_from_a_packed_start(env):
+    expert = CubePackingExpert(seed=0)
+    info, skills, _, _ = rollout(env, 1, expert, order=["yellow", "red"], packed=["green", "blue"])
+    assert info["success"]
+    assert list(dict.fromkeys(skills)) == ["pack_yellow", "pack_red"]
+    assert expert.done and expert.skill is None
+
+
+def test_expert_alone_packs_one_cube_and_leaves_the_others(env):
+    info, skills, _, _ = rollout(env, 5, CubePackingExpert(seed=0), order=["blue"])
+    packed = info["predicates"][4:8].tolist()
+    assert packed == [False, False, True, False] and info["predicates"][-1]
+    assert set(skills) == {"pack_blue"} and 50 <= len(skills) <= 80
+
+
+def test_default_order_is_a_seeded_permutation_of_the_unpacked_cubes(env):
+    env.reset(seed=0, options={"packed": ["red"]})
+    orders = []
+    for seed in (3, 3, 4):
+        expert = CubePackingExpert(seed=seed)
+        expert.reset(env)
+        orders.append(expert.order)
+    assert sorted(orders[0]) == ["blue", "green", "yellow"]
+    assert orders[0] == orders[1]
+    env.reset(seed=0, options={"packed": COLORS})
+    expert = CubePackingExpert(seed=0)
+    expert.reset(env)
+    assert expert.done and expert.order == []
+
+
+def test_bad_orders_and_configs_are_rejected(env):
+    env.reset(seed=0)
+    expert = CubePackingExpert()
+    with pytest.raises(RuntimeError, match="reset"):
+        expert.act(np.zeros(24, dtype=np.float32))
+    with pytest.raises(ValueError, match="purple"):
+        expert.reset(env, order=["red", "purple"])
+    with pytest.raises(ValueError, match="repeats"):
+        expert.reset(env, order=["red", "red"])
+    with pytest.raises(ValueError, match="max_speed"):
+        CubePackingExpertConfig(max_speed=0.0)
+    with pytest.raises(ValueError, match="release_command"):
+        CubePackingExpertConfig(release_command=1.0)
+    with pytest.raises(ValueError, match="carry_z"):
+        CubePackingExpertConfig(carry_z=0.01)
