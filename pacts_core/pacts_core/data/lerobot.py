@@ -101,7 +101,9 @@ def _validate_features(features: dict[str, dict]) -> dict[str, dict]:
         elif dtype in NUMERIC_DTYPES:
             if len(shape) != 1 or shape[0] < 1:
                 raise LeRobotFormatError(f"feature {key!r} needs a 1-D shape [n], got {shape}")
-            if isinstance(names, list) and len(names) != shape[0]:
+            # A scalar integer feature may list its category labels as names (skill_index).
+            categorical = dtype.startswith("int") and shape == [1]
+            if isinstance(names, list) and len(names) != shape[0] and not categorical:
                 raise LeRobotFormatError(
                     f"feature {key!r} has {len(names)} names for shape {shape}"
                 )

@@ -1,0 +1,219 @@
+"""Skill segmentation at goal-achieving predicate configurations, and the datasets it writes.
+
+A skill's segment ends at the first step where all its effects hold (its add atoms true, its
+delete atoms false, for `min_hold` consecutive steps); the executing phase before it is
+back-filled to the previous segment's end (episode start for the first), so consecutive
+segments share their boundary frame: it is the last frame of one skill and the first of the
+next. Steps after the last completed skill belong to no segment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pacts_core.data.lerobot import LeRobotDataset, VideoEncoding
+from pacts_core.toolkit.annotation import Annotation, AnnotationError
+from pacts_core.toolkit.export import EpisodeSource, copied_features, labels_spec, open_writer
+from pacts_core.toolkit.labels import LABELS_FEATURE, dense_labels, require_feature
+from pacts_core.toolkit.predicates import GroundDomain, SkillEffects
+
+SOURCE_FEATURES = {
+    "source.episode_index": {"dtype": "int64", "shape": [1], "names": None},
+    "source.frame_index": {"dtype": "int64", "shape": [1], "names": None},
+}
+SKILL_INDEX_FEATURE = "skill_index"
+
+
+@dataclass(frozen=True)
+class Segment:
+    skill: str
+    episode: int
+    start: int  # first frame, inclusive
+    end: int  # the frame where the skill's effects first all hold, inclusive
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.start < self.end:
+            raise ValueError(f"segment of {self.skill!r} needs 0 <= start < end, got {self}")
+
+
+def effects_hold(labels: np.ndarray, effects: SkillEffects, domain: GroundDomain) -> np.ndarray:
+    """bool [T]: whether every effect of the skill holds at each step."""
+    hold = np.ones(len(labels), dtype=bool)
+    for atom in effects.add:
+        hold &= labels[:, domain.index(atom)]
+    for atom in effects.delete:
+        hold &= ~labels[:, domain.index(atom)]
+    return hold
+
+
+def completion_step(hold: np.ndarray, min_hold: int) -> int | None:
+    """First step at which `hold` starts a run of at least min_hold true steps, or None if the
+    effects already hold at step 0 (the skill was not executed) or never hold long enough."""
+    if hold[0]:
+        return None
+    runs = np.convolve(hold.astype(int), np.ones(min_hold, dtype=int), mode="valid")
+    steps = np.flatnonzero(runs == min_hold)
+    return int(steps[0]) if len(steps) else None
+
+
+def find_segments(
+    labels: np.ndarray,
+    episode: int,
+    skills: dict[str, SkillEffects],
+    domain: GroundDomain,
+    min_hold: int = 1,
+) -> list[Segment]:
+    """The skill segments of one episode, in time order, from its dense labels [T, J]."""
+    if min_hold < 1:
+        raise ValueError(f"min_hold must be >= 1, got {min_hold}")
+    ends = {}
+    for skill, effects in skills.items():
+        step = completion_step(effects_hold(labels, effects, domain), min_hold)
+        if step is not None:
+            ends[skill] = step
+    order = sorted(ends, key=ends.get)
+    for first, second in zip(order, order[1:], strict=False):
+        if ends[first] == ends[second]:
+            raise AnnotationError(
+                f"episode {episode}: skills {first!r} and {second!r} both complete at frame "
+                f"{ends[first]}, so their segments would overlap; move a keyframe or "
+                "make the skills' effects distinct"
+            )
+    segments, start = [], 0
+    for skill in order:
+        segments.append(Segment(skill=skill, episode=episode, start=start, end=ends[skill]))
+        start = ends[skill]
+    return segments
+
+
+def skill_index(segments: list[Segment], skills: list[str], length: int) -> np.ndarray:
+    """Per-step index into `skills` of the skill being executed; -1 after the last segment.
+    A shared boundary frame goes to the later skill, which starts acting there."""
+    index = np.full(length, -1, dtype=np.int64)
+    for segment in segments:
+        index[segment.start : segment.end + 1] = skills.index(segment.skill)
+    return index
+
+
+@dataclass(frozen=True)
+class Labelling:
+    """Dense labels and segments of every annotated episode."""
+
+    labels: dict[int, np.ndarray]
+    segments: dict[int, list[Segment]]
+
+
+def label_episodes(
+    ds: LeRobotDataset,
+    domain: GroundDomain,
+    annotation: Annotation,
+    skills: dict[str, SkillEffects] | None = None,
+    min_hold: int = 1,
+) -> Labelling:
+    """Check the annotation against the dataset, forward-fill it, and segment if skills given."""
+    annotation.check_dataset([int(n) for n in ds.episodes["length"]])
+    labels, segments = {}, {}
+    for episode, keyframes in sorted(annotation.episodes.items()):
+        length = int(ds.episodes["length"].iloc[episode])
+        labels[episode] = dense_labels(keyframes, length, domain)
+        if skills is not None:
+            segments[episode] = find_segments(labels[episode], episode, skills, domain, min_hold)
+    return Labelling(labels=labels, segments=segments)
+
+
+def _check_inputs(ds: LeRobotDataset, labels_feature: str, outputs: list[Path]) -> None:
+    require_feature(ds, "action", "in every skill dataset")
+    if labels_feature in ds.video_keys:
+        raise AnnotationError(f"labels feature {labels_feature!r} is a video feature of the input")
+    for path in outputs:
+        if path.exists():
+            raise FileExistsError(f"output {path} already exists; the toolkit never overwrites")
+
+
+def _source_columns(episode: int, start: int, stop: int) -> dict[str, np.ndarray]:
+    return {
+        "source.episode_index": np.full(stop - start, episode, dtype=np.int64),
+        "source.frame_index": np.arange(start, stop, dtype=np.int64),
+    }
+
+
+def write_labelled_dataset(
+    ds: LeRobotDataset,
+    domain: GroundDomain,
+    labelling: Labelling,
+    output: str | Path,
+    *,
+    skills: list[str] | None = None,
+    labels_feature: str = LABELS_FEATURE,
+    video: VideoEncoding | None = None,
+) -> Path:
+    """A copy of the annotated episodes with dense labels (and skill_index when segmented)."""
+    output = Path(output)
+    _check_inputs(ds, labels_feature, [output])
+    replaced = {labels_feature, SKILL_INDEX_FEATURE, *SOURCE_FEATURES}
+    keys = list(copied_features(ds, replaced))
+    features = copied_features(ds, replaced)
+    features[labels_feature] = labels_spec(domain)
+    if skills is not None:
+        features[SKILL_INDEX_FEATURE] = {"dtype": "int64", "shape": [1], "names": skills}
+    features.update(SOURCE_FEATURES)
+    with open_writer(ds, output, features, video) as writer:
+        for episode, labels in tqdm(labelling.labels.items(), desc="label", unit="episode"):
+            source = EpisodeSource(ds, episode, keys)
+            extra = {labels_feature: labels, **_source_columns(episode, 0, len(labels))}
+            if skills is not None:
+                extra[SKILL_INDEX_FEATURE] = skill_index(
+                    labelling.segments[episode], skills, len(labels)
+                )
+            source.copy_span(writer, 0, len(labels), extra)
+    return output
+
+
+def write_skill_datasets(
+    ds: LeRobotDataset,
+    domain: GroundDomain,
+    labelling: Labelling,
+    output_dir: str | Path,
+    *,
+    skills: list[str],
+    labels_feature: str = LABELS_FEATURE,
+    video: VideoEncoding | None = None,
+) -> dict[str, Path]:
+    """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill.
+
+    Skills with no segment get no dataset. Returns skill -> dataset root."""
+    output_dir = Path(output_dir)
+    found = sorted(
+        {s.skill for segs in labelling.segments.values() for s in segs}, key=skills.index
+    )
+    _check_inputs(ds, labels_feature, [output_dir / s for s in found])
+    replaced = {labels_feature, SKILL_INDEX_FEATURE, *SOURCE_FEATURES}
+    keys = list(copied_features(ds, replaced))
+    features = copied_features(ds, replaced)
+    features[labels_feature] = labels_spec(domain)
+    features.update(SOURCE_FEATURES)
+    writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
+    try:
+        for episode, segments in tqdm(labelling.segments.items(), desc="segment", unit="episode"):
+            if not segments:
+                continue
+            source = EpisodeSource(ds, episode, keys)
+            labels = labelling.labels[episode]
+            for segment in segments:
+                stop = segment.end + 1
+                extra = {
+                    labels_feature: labels[segment.start : stop],
+                    **_source_columns(episode, segment.start, stop),
+                }
+                source.copy_span(
+                    writers[segment.skill], segment.start, stop, extra, task=segment.skill
+                )
+    except BaseException:
+        for writer in writers.values():
+            writer.abort()
+        raise
+    return {skill: writer.finalize() for skill, writer in writers.items()}

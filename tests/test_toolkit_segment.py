@@ -1,0 +1,214 @@
+"""Segmentation into per-skill datasets: boundaries, contents, errors and the CLI."""
+
+import hashlib
+
+import numpy as np
+import pytest
+from pacts_core.cli import main
+from pacts_core.data.lerobot import LeRobotDataset, LeRobotWriter, VideoEncoding
+from pacts_core.toolkit.annotation import AnnotationError, Keyframe
+from pacts_core.toolkit.labels import annotation_from_oracle, dense_labels, oracle_labels
+from pacts_core.toolkit.predicates import GroundDomain
+from pacts_core.toolkit.segment import (
+    Segment,
+    find_segments,
+    label_episodes,
+    write_labelled_dataset,
+    write_skill_datasets,
+)
+from pacts_core.toolkit.skills import skills_from_mapping
+from pacts_core.toolkit.synthetic import COLORS, write_cube_packing_demo, write_pddl
+
+SKILLS = {f"pack_{c}": f"(pack {c})" for c in COLORS}
+
+
+def tree_digest(root) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(root)).encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    base = tmp_path_factory.mktemp("segment")
+    pddl = write_pddl(base / "pddl")
+    domain = GroundDomain(pddl / "domain.pddl", pddl / "problem.pddl")
+    truth = write_cube_packing_demo(base / "demo", episodes=3, seed=11, scale=2)
+    return base, domain, LeRobotDataset(base / "demo"), truth
+
+
+def test_segments_start_and_end_where_the_oracle_says(setup):
+    _, domain, ds, truth = setup
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    for episode, expected in enumerate(truth):
+        segments = labelling.segments[episode]
+        assert [s.skill for s in segments] == [f"pack_{c}" for c in expected.order]
+        ends = [expected.completions[s.skill] for s in segments]
+        assert [s.end for s in segments] == ends
+        assert [s.start for s in segments] == [0, *ends[:-1]]  # back-filled to previous end
+        oracle = oracle_labels(ds, episode, domain)
+        for segment in segments:
+            color = segment.skill.removeprefix("pack_")
+            packed = oracle[:, domain.index(f"(packed {color})")]
+            assert packed[segment.end] and not packed[segment.end - 1]
+
+
+def test_skill_datasets_hold_the_segments(setup):
+    base, domain, ds, truth = setup
+    before = tree_digest(base / "demo")
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    roots = write_skill_datasets(ds, domain, labelling, base / "skills", skills=list(skills))
+    assert sorted(roots) == sorted(SKILLS)
+    for skill, root in roots.items():
+        out = LeRobotDataset(root)
+        assert out.num_episodes == len(truth)  # every demo packs every cube once
+        assert out.features["observation.predicates"]["names"] == domain.atoms
+        for i in range(out.num_episodes):
+            assert out.tasks_of(i) == [skill]
+            got = out.episode(i)
+            source = int(got["source.episode_index"][0, 0])
+            frames = got["source.frame_index"][:, 0]
+            segment = next(s for s in labelling.segments[source] if s.skill == skill)
+            np.testing.assert_array_equal(frames, np.arange(segment.start, segment.end + 1))
+            full = ds.episode(source)
+            for key in ("observation.state", "action", "observation.oracle_predicates"):
+                np.testing.assert_array_equal(got[key], full[key][frames])
+            np.testing.assert_array_equal(
+                got["observation.predicates"], oracle_labels(ds, source, domain)[frames]
+            )
+            effects = skills[skill]
+            last = got["observation.predicates"][-1]
+            assert all(last[domain.index(a)] == 1 for a in effects.add)
+            assert all(last[domain.index(a)] == 0 for a in effects.delete)
+    assert tree_digest(base / "demo") == before  # the input is never modified
+
+
+def test_labelled_copy_has_labels_and_skill_index(setup):
+    base, domain, ds, truth = setup
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    root = write_labelled_dataset(ds, domain, labelling, base / "labelled", skills=list(skills))
+    out = LeRobotDataset(root)
+    assert out.num_frames == ds.num_frames and out.tasks_of(0) == ["pack all cubes"]
+    index = out.episode(0)["skill_index"][:, 0]
+    first = truth[0].order[0]
+    end = truth[0].completions[f"pack_{first}"]
+    assert set(index[:end]) == {list(SKILLS).index(f"pack_{first}")}
+    assert index[-1] == -1  # the idle tail after the last pack belongs to no skill
+
+
+def test_min_hold_ignores_a_flicker(setup):
+    _, domain, _, _ = setup
+    skills = skills_from_mapping({"pack_red": "(pack red)"}, domain)
+    keyframes = [
+        Keyframe(4, {"(packed red)": True}),
+        Keyframe(5, {"(packed red)": False}),
+        Keyframe(9, {"(packed red)": True}),
+    ]
+    labels = dense_labels(keyframes, 15, domain)
+    assert find_segments(labels, 0, skills, domain)[0].end == 4
+    assert find_segments(labels, 0, skills, domain, min_hold=3) == [
+        Segment(skill="pack_red", episode=0, start=0, end=9)
+    ]
+
+
+def test_overlapping_segments_are_named(setup):
+    _, domain, _, _ = setup
+    skills = skills_from_mapping({"pack_red": "(pack red)", "pack_blue": "(pack blue)"}, domain)
+    labels = dense_labels([Keyframe(6, {"(packed red)": True, "(packed blue)": True})], 10, domain)
+    with pytest.raises(
+        AnnotationError,
+        match="episode 4: skills 'pack_red' and 'pack_blue' both complete at frame 6",
+    ):
+        find_segments(labels, 4, skills, domain)
+
+
+def test_dataset_without_actions_is_named(setup, tmp_path):
+    _, domain, _, _ = setup
+    names = domain.atoms
+    features = {"observation.oracle_predicates": {"dtype": "float32", "shape": [9], "names": names}}
+    with LeRobotWriter(tmp_path / "ds", fps=10, robot_type="t", features=features) as w:
+        w.add_frames({"observation.oracle_predicates": np.zeros((5, 9))}, task="a")
+        w.save_episode()
+    ds = LeRobotDataset(tmp_path / "ds")
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    with pytest.raises(AnnotationError, match="has no feature 'action', needed in every skill"):
+        write_skill_datasets(ds, domain, labelling, tmp_path / "out", skills=list(skills))
+
+
+def test_video_frames_follow_their_segments(tmp_path):
+    pddl = write_pddl(tmp_path / "pddl")
+    domain = GroundDomain(pddl / "domain.pddl", pddl / "problem.pddl")
+    write_cube_packing_demo(
+        tmp_path / "demo", episodes=1, seed=5, image_size=16, video=VideoEncoding(crf=0)
+    )
+    ds = LeRobotDataset(tmp_path / "demo")
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    roots = write_skill_datasets(
+        ds, domain, labelling, tmp_path / "skills", skills=list(skills), video=VideoEncoding(crf=0)
+    )
+    source = ds.frames(0, "observation.images.camera").astype(np.int16)
+    for root in roots.values():
+        out = LeRobotDataset(root)
+        frames = out.episode(0)["source.frame_index"][:, 0]
+        got = out.frames(0, "observation.images.camera").astype(np.int16)
+        error = np.abs(got - source[frames]).mean(axis=(1, 2, 3))
+        # A second lossless encode only repeats the 4:2:0 round trip (~1 level on these
+        # gradients); the neighbouring frame is >10 levels away.
+        assert error.max() < 3.0, error
+        assert np.abs(got[1:] - source[frames[:-1]]).mean() > 10
+
+
+def test_cli_segment_and_label(setup, tmp_path, capsys):
+    base, _, _, truth = setup
+    keyframes = tmp_path / "keyframes.yaml"
+    code = main(
+        [
+            "label",
+            str(base / "demo"),
+            "--pddl",
+            str(base / "pddl"),
+            "--from-oracle",
+            "--keyframes-out",
+            str(keyframes),
+            "--check-oracle",
+        ]
+    )
+    assert code == 0
+    assert "0/" in capsys.readouterr().out
+    code = main(
+        [
+            "segment",
+            str(base / "demo"),
+            "--pddl",
+            str(base / "pddl"),
+            "--annotations",
+            str(keyframes),
+            "--output-dir",
+            str(tmp_path / "skills"),
+        ]
+    )
+    assert code == 0
+    assert f"pack_red: {len(truth)} segment(s)" in capsys.readouterr().out
+    assert LeRobotDataset(tmp_path / "skills" / "pack_red").num_episodes == len(truth)
+    keyframes.write_text(keyframes.read_text().replace("(packed red)", "(packed pink)", 1))
+    code = main(
+        [
+            "segment",
+            str(base / "demo"),
+            "--pddl",
+            str(base / "pddl"),
+            "--annotations",
+            str(keyframes),
+            "--output-dir",
+            str(tmp_path / "again"),
+        ]
+    )
+    assert code == 2
+    assert "unknown predicate '(packed pink)'" in capsys.readouterr().err
+    assert not (tmp_path / "again").exists()
