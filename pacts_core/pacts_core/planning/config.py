@@ -1,0 +1,45 @@
+"""Settings of the plan executor; the same names as the planner node's ROS parameters."""
+
+from dataclasses import dataclass
+
+STATE_SOURCES = ("beliefs", "oracle")
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """How the executor plans, senses and gives up.
+
+    engine: unified-planning one-shot engine ("pyperplan" in process, "fast-downward").
+    threshold: a belief >= threshold makes an atom true.
+    debounce: consecutive readings an atom's new value must show before the state takes it.
+    skill_timeout_s: a skill whose effects do not hold after this long is stopped (a failure).
+    max_replans: replans allowed per goal before the executor gives up.
+    max_step_failures: failures of one step from one state before no plan may use it there.
+    state_source: "beliefs" (the active skill's beliefs over the last known state) or
+        "oracle" (a ground-truth reader, for evaluation and debugging).
+    """
+
+    engine: str = "pyperplan"
+    threshold: float = 0.5
+    debounce: int = 2
+    skill_timeout_s: float = 60.0
+    max_replans: int = 10
+    max_step_failures: int = 2
+    state_source: str = "beliefs"
+
+    def __post_init__(self) -> None:
+        if not self.engine:
+            raise ValueError("engine must name a planning engine, e.g. 'pyperplan'")
+        if not 0.0 < self.threshold < 1.0:
+            raise ValueError(f"threshold must lie in (0, 1), got {self.threshold}")
+        if self.debounce < 1:
+            raise ValueError(f"debounce must be >= 1 reading, got {self.debounce}")
+        if not self.skill_timeout_s > 0.0:
+            raise ValueError(f"skill_timeout_s must be > 0, got {self.skill_timeout_s}")
+        if self.max_replans < 0:
+            raise ValueError(f"max_replans must be >= 0, got {self.max_replans}")
+        if self.max_step_failures < 1:
+            raise ValueError(f"max_step_failures must be >= 1, got {self.max_step_failures}")
+        if self.state_source not in STATE_SOURCES:
+            raise ValueError(f"state_source must be one of {STATE_SOURCES}, got "
+                             f"'{self.state_source}'")

@@ -1,0 +1,149 @@
+"""Plan from any symbolic state to a goal with a unified-planning engine.
+
+The UP problem is compiled once: grounded on the executable actions, then through UP's
+negative-conditions remover (pyperplan handles positive STRIPS only). A replan then only sets
+the initial values of the atoms that changed since the last call and the goal literals on the
+compiled problem, and calls the engine: no re-parsing and no re-compilation per replan.
+
+Engines: "pyperplan" runs in process (a few ms on the shipped domains); "fast-downward" runs
+the Fast Downward binary in a subprocess (100-300 ms of start-up, scales to large domains).
+Any other UP one-shot engine name installed here is accepted as well.
+"""
+
+from collections.abc import Iterable, Sequence
+
+import unified_planning.exceptions
+from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
+from unified_planning.engines.compilers import NegativeConditionsRemover
+from unified_planning.shortcuts import Not, OneshotPlanner, get_environment
+
+from pacts_core.planning.errors import PlanningError
+from pacts_core.planning.problem import PlanningProblem
+from pacts_core.planning.symbolic import Conditions, GroundAction, State
+
+_SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING,
+           PlanGenerationResultStatus.SOLVED_OPTIMALLY)
+_UNSOLVABLE = (PlanGenerationResultStatus.UNSOLVABLE_PROVEN,
+               PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY)
+
+
+def _make_engine(name: str):
+    env = get_environment()
+    env.credits_stream = None  # UP prints engine credits on every engine creation otherwise
+    try:
+        engine = OneshotPlanner(name=name)
+    except unified_planning.exceptions.UPException as exc:
+        installed = sorted(env.factory.engines)
+        raise PlanningError(f"unknown planning engine '{name}'; installed: {installed}") from exc
+    engine.skip_checks = True  # the compiled problem's kind was checked once, at construction
+    return engine
+
+
+class Planner:
+    """Plans over the given ground actions (default: all of the problem's)."""
+
+    def __init__(self, *, problem: PlanningProblem, actions: Iterable[str] | None = None,
+                 engine: str = "pyperplan"):
+        self.problem = problem
+        self.engine_name = engine
+        names = list(problem.actions) if actions is None else [problem.action(a).name
+                                                              for a in actions]
+        if not names:
+            raise PlanningError("a planner needs at least one action")
+        self.actions: dict[str, GroundAction] = {n: problem.actions[n] for n in names}
+        self._compile()
+        self._engine = _make_engine(engine)
+        if not self._engine.supports(self._compiled.kind):
+            raise PlanningError(f"engine '{engine}' cannot solve problems of kind "
+                                f"{self._compiled.kind.features}")
+
+    def _compile(self) -> None:
+        """Ground problem restricted to our actions, negative conditions compiled away.
+
+        The goal used for compiling is the negation of every atom, so that the compiler makes a
+        negation twin for each atom; the compiled goals list them in order: atom -> twin.
+        """
+        grounded = self.problem.up_grounded.clone()
+        grounded.clear_actions()
+        grounded.add_actions(self.problem.up_actions[n] for n in self.actions)
+        grounded.clear_goals()
+        for atom in self.problem.atoms:
+            grounded.add_goal(Not(self.problem.up_fluent(atom)))
+        result = NegativeConditionsRemover().compile(
+            grounded, CompilationKind.NEGATIVE_CONDITIONS_REMOVING)
+        self._compiled = result.problem
+        self._twin = dict(zip(self.problem.atoms, self._compiled.goals, strict=True))
+        self._action_of = dict(zip(self._compiled.actions, self.actions.values(), strict=True))
+        self._all_compiled_actions = list(self._compiled.actions)
+        self._excluded: frozenset[str] = frozenset()
+        self._last_state: State | None = None
+
+    def _set_state(self, state: State) -> None:
+        changed = self.problem.atoms if self._last_state is None else state ^ self._last_state
+        for atom in changed:
+            value = atom in state
+            self._compiled.set_initial_value(self.problem.up_fluent(atom), value)
+            self._compiled.set_initial_value(self._twin[atom], not value)
+        self._last_state = state
+
+    def _set_goal(self, goal: Conditions) -> None:
+        self._compiled.clear_goals()
+        for atom in sorted(goal.true):
+            self._compiled.add_goal(self.problem.up_fluent(atom))
+        for atom in sorted(goal.false):
+            self._compiled.add_goal(self._twin[atom])
+
+    def _set_excluded(self, excluded: frozenset[str]) -> None:
+        if excluded == self._excluded:
+            return
+        self._compiled.clear_actions()
+        self._compiled.add_actions(a for a in self._all_compiled_actions
+                                   if self._action_of[a].name not in excluded)
+        self._excluded = excluded
+
+    def plan(self, state: State, goal: Conditions,
+             exclude: Iterable[str] = ()) -> list[GroundAction] | None:
+        """A plan from `state` to `goal` avoiding the `exclude`d actions, or None if none exists."""
+        if goal.holds(state):
+            return []
+        excluded = frozenset(exclude)
+        self._set_state(state)
+        self._set_goal(goal)
+        self._set_excluded(excluded)
+        result = self._engine.solve(self._compiled)
+        if result.status in _UNSOLVABLE:
+            return None
+        if result.status not in _SOLVED:
+            raise PlanningError(f"engine '{self.engine_name}' ended with {result.status.name} "
+                                f"planning for {goal.text}")
+        plan = [self._action_of[step.action] for step in result.plan.actions]
+        self._validate(plan, state, goal)
+        return plan
+
+    def _validate(self, plan: Sequence[GroundAction], state: State, goal: Conditions) -> None:
+        """Replay the plan symbolically: a wrong plan would drive a robot, so never trust one."""
+        for i, action in enumerate(plan):
+            if not action.applicable(state):
+                raise PlanningError(f"engine '{self.engine_name}' returned a plan whose step {i} "
+                                    f"{action.name} is not applicable: "
+                                    f"{action.precondition.violated(state)}")
+            state = action.apply(state)
+        if not goal.holds(state):
+            raise PlanningError(f"engine '{self.engine_name}' returned a plan that misses "
+                                f"{goal.violated(state)}")
+
+    def explain_unsolvable(self, state: State, goal: Conditions,
+                           exclude: Iterable[str] = ()) -> str:
+        """Why no plan exists, as precisely as a cheap relaxed check can tell."""
+        excluded = frozenset(exclude)
+        usable = [a for n, a in self.actions.items() if n not in excluded]
+        adds = frozenset().union(*(a.effect.true for a in usable))
+        deletes = frozenset().union(*(a.effect.false for a in usable))
+        unreachable = [f"no available action makes {a} true"
+                       for a in sorted(goal.true - state - adds)]
+        unreachable += [f"no available action makes {a} false"
+                        for a in sorted((goal.false & state) - deletes)]
+        if unreachable:
+            return "; ".join(unreachable)
+        return (f"the planner ({self.engine_name}) found no sequence of the available actions "
+                f"that reaches the goal")
