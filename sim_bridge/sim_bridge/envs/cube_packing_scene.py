@@ -84,11 +84,13 @@ def _finger(side: str, sign: int) -> str:
 def scene_xml() -> str:
     gx, gy, gz = GRIPPER_START
     cubes = "".join(_cube(c) for c in COLORS)
+    # A box table (a plane is drawn as a subdivided grid) and no MSAA: 96 x 96 frames ~4x faster
+    # on Mesa llvmpipe.
     return f"""<mujoco model="cube_packing">
   <compiler angle="radian"/>
   <option timestep="{TIMESTEP}" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>
-    <quality shadowsize="0"/>
+    <quality shadowsize="0" offsamples="0"/>
     <global offwidth="640" offheight="480"/>
   </visual>
   <asset>
@@ -100,7 +102,8 @@ def scene_xml() -> str:
     <light pos="0 -0.3 1.2" dir="0 0.2 -1" castshadow="false" diffuse="0.8 0.8 0.8"/>
     <light pos="0 0.5 0.8" dir="0 -0.5 -1" castshadow="false" diffuse="0.3 0.3 0.3"/>
     <camera name="{CAMERA}" pos="-0.01 -0.36 0.56" xyaxes="1 0 0 0 0.56 0.36" fovy="45"/>
-    <geom name="table" type="plane" size="0.8 0.8 0.01" material="table"/>{_container()}{cubes}
+    <geom name="table" type="box" pos="0 0 -0.01" size="0.8 0.8 0.01" material="table"/>
+    {_container()}{cubes}
     <body name="target" mocap="true" pos="{gx} {gy} {gz}"/>
     <body name="gripper" pos="{gx} {gy} {gz}" gravcomp="1">
       <freejoint name="gripper_joint"/>

@@ -1,0 +1,45 @@
+"""`pacts record-demos`: write scripted-expert demonstrations of an env as a LeRobot v3 dataset."""
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+# env name -> "module:function" taking (out, episodes, seed, camera); imported only when chosen.
+RECORDERS = {
+    "cube_packing": "sim_bridge.experts.cube_packing:record_cube_packing",
+    "push_barrier": "sim_bridge.experts.push_barrier:record_push_barrier",
+}
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "record-demos",
+        help="record scripted-expert demonstrations as a LeRobot v3 dataset",
+        description="Roll out an env's scripted expert and write the successful episodes "
+        "(state, action, oracle predicates, optional camera video) as a LeRobot v3 dataset.",
+    )
+    parser.add_argument("--env", required=True, choices=sorted(RECORDERS))
+    parser.add_argument("--out", required=True, type=Path, help="dataset folder (must not exist)")
+    parser.add_argument("--episodes", type=int, default=50, help="successful episodes to write")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--camera", action="store_true", help="also record the 96 x 96 camera")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.episodes < 1:
+        print(f"pacts record-demos: --episodes must be >= 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    if args.out.exists():
+        print(f"pacts record-demos: {args.out} already exists; pick a new folder", file=sys.stderr)
+        return 2
+    module_name, function_name = RECORDERS[args.env].split(":")
+    try:
+        recorder = getattr(importlib.import_module(module_name), function_name)
+    except (ImportError, AttributeError) as exc:
+        print(f"pacts record-demos: no recorder for {args.env}: {exc}", file=sys.stderr)
+        return 1
+    root = recorder(args.out, args.episodes, args.seed, args.camera)
+    print(f"wrote {args.episodes} {args.env} episodes to {root}")
+    return 0

@@ -1,0 +1,80 @@
+"""`pacts record-demos --env cube_packing`: the dataset reads back and matches the env replayed."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from pacts_core.cli import main as pacts
+from pacts_core.data.lerobot import LeRobotDataset
+
+# Importing sim_bridge registers the gymnasium ids.
+from sim_bridge.experts.cube_packing import CAMERA_KEY, TASK, record_cube_packing
+
+SEED = 11
+
+
+@pytest.fixture(scope="module")
+def camera_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("record") / "demos"
+    argv = ["record-demos", "--env", "cube_packing", "--out", str(root), "--episodes", "2"]
+    assert pacts([*argv, "--seed", str(SEED), "--camera"]) == 0
+    return LeRobotDataset(root)
+
+
+def test_dataset_metadata_names_the_env_entries(camera_dataset):
+    ds = camera_dataset
+    env = gym.make("PACTS/CubePacking-v0").unwrapped
+    assert ds.num_episodes == 2 and ds.fps == 20
+    assert ds.info["robot_type"] == "cube_packing"
+    assert ds.features["observation.state"]["names"] == env.state_names
+    assert ds.features["action"]["names"] == env.action_names
+    assert ds.features["observation.oracle_predicates"]["names"] == env.predicate_names
+    assert ds.features[CAMERA_KEY]["shape"] == [96, 96, 3]
+    assert ds.tasks_of(0) == [TASK]
+    assert ds.num_frames == sum(len(ds.episode(i)["action"]) for i in range(2))
+
+
+def test_replaying_the_actions_reproduces_states_oracle_and_camera(camera_dataset):
+    env = gym.make("PACTS/CubePacking-v0", obs_type="pixels_state")
+    for i in range(camera_dataset.num_episodes):
+        episode = camera_dataset.episode(i)
+        obs, info = env.reset(seed=SEED + i)  # the expert succeeds on these seeds, none skipped
+        states, predicates, pixels = [], [], []
+        for action in episode["action"]:
+            states.append(obs["state"])
+            predicates.append(info["predicates"])
+            pixels.append(obs["pixels"])
+            obs, _, _, _, info = env.step(action)
+        np.testing.assert_array_equal(episode["observation.state"], np.array(states))
+        oracle = episode["observation.oracle_predicates"]
+        np.testing.assert_array_equal(oracle, np.array(predicates, dtype=np.float32))
+        assert info["success"] and oracle[-1, 4:8].all()  # every cube packed by the end
+        frames = camera_dataset.frames(i, CAMERA_KEY)
+        assert frames.shape == (len(states), 96, 96, 3)
+        # h264 at crf 23 on 96 x 96 frames: a few grey levels of error on average.
+        error = np.abs(frames.astype(np.int16) - np.array(pixels, dtype=np.int16)).mean()
+        assert error < 6.0, error
+    env.close()
+
+
+def test_state_only_recording_has_no_video(tmp_path):
+    root = record_cube_packing(tmp_path / "demos", 1, 0, False)
+    ds = LeRobotDataset(root)
+    assert CAMERA_KEY not in ds.features and ds.num_episodes == 1
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["total_frames"] == len(ds.episode(0)["action"])
+
+
+def test_bad_arguments_are_refused(tmp_path, capsys):
+    taken = tmp_path / "taken"
+    taken.mkdir()
+    assert pacts(["record-demos", "--env", "cube_packing", "--out", str(taken)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    argv = ["record-demos", "--env", "cube_packing", "--out", str(tmp_path / "new")]
+    assert pacts([*argv, "--episodes", "0"]) == 2
+    assert "--episodes" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse names the valid choices
+        pacts(["record-demos", "--env", "pusht", "--out", str(tmp_path / "x")])
+    with pytest.raises(ValueError, match="episodes"):
+        record_cube_packing(tmp_path / "y", 0, 0, False)
