@@ -10,8 +10,12 @@ from pathlib import Path
 
 import pytest
 from pacts_core.planning.config import ExecutorConfig
-from pacts_core.planning.errors import PddlError, PlanningError, UnknownNameError, \
-    UnsolvableGoalError
+from pacts_core.planning.errors import (
+    PddlError,
+    PlanningError,
+    UnknownNameError,
+    UnsolvableGoalError,
+)
 from pacts_core.planning.events import EventKind, PlanState
 from pacts_core.planning.executor import Executor
 from pacts_core.planning.problem import PlanningProblem
@@ -242,7 +246,8 @@ def test_bad_goals_and_names_raise_clear_errors(cubes):
         Executor(problem=cubes, skills={"pack_pink": "(pack pink)"},
                  handles={"pack_pink": handles["pack_red"]})
     with pytest.raises(UnknownNameError, match="skill 'grab': unknown action 'grab'"):
-        Executor(problem=cubes, skills={"grab": "(grab red)"}, handles={"grab": handles["pack_red"]})
+        Executor(problem=cubes, skills={"grab": "(grab red)"},
+                 handles={"grab": handles["pack_red"]})
     with pytest.raises(PlanningError, match="\\['pack_green'\\] have no handle"):
         Executor(problem=cubes, skills={**skills, "pack_green": "(pack green)"},
                  handles={"pack_red": handles["pack_red"]})
