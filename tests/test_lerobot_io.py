@@ -340,3 +340,21 @@ def test_add_frames_names_bad_frames(writer):
     episode["gripper"] = episode["gripper"][:4]
     with pytest.raises(LeRobotFormatError, match="different lengths"):
         writer.add_frames(episode, task="a")
+
+
+def test_image_stats_equal_numpy(lossless):
+    root, episodes = lossless
+    stats = LeRobotDataset(root).episode_stats(2)["observation.images.camera"]
+    pixels = episodes[2]["observation.images.camera"].reshape(-1, 3) / 255.0
+    for name, expected in {
+        "min": pixels.min(0),
+        "max": pixels.max(0),
+        "mean": pixels.mean(0),
+        "std": pixels.std(0),
+        **{q: np.quantile(pixels, float(q[1:]) / 100, axis=0) for q in ("q01", "q10", "q50")},
+        "q90": np.quantile(pixels, 0.9, axis=0),
+        "q99": np.quantile(pixels, 0.99, axis=0),
+    }.items():
+        assert stats[name].shape == (3, 1, 1)
+        np.testing.assert_allclose(stats[name].ravel(), expected, rtol=1e-12, err_msg=name)
+    assert list(stats["count"]) == [5]  # frames of the episode

@@ -37,8 +37,6 @@ DEFAULT_FEATURES = {
     "task_index": {"dtype": "int64", "shape": [1], "names": None},
 }
 NUMERIC_DTYPES = {"float32", "float64", "int32", "int64", "bool"}
-# LeRobot computes image stats on at most this many evenly spaced frames of an episode.
-MAX_STAT_FRAMES = 100
 # Codec names as ffmpeg reports them, written into info.json's video.codec.
 CODEC_NAMES = {"libx264": "h264", "libsvtav1": "av1", "libaom-av1": "av1", "mpeg4": "mpeg4"}
 
@@ -159,21 +157,39 @@ def compute_stats(values: np.ndarray) -> dict[str, np.ndarray]:
         "std": values.std(axis=0),
         "count": np.array([values.shape[0]], dtype=np.int64),
     }
-    for name, q in QUANTILES.items():
-        stats[name] = np.quantile(values, q, axis=0)
+    quantiles = np.quantile(values, list(QUANTILES.values()), axis=0)  # one partition for all
+    stats.update(zip(QUANTILES, quantiles, strict=True))
     return stats
 
 
 def _image_stats(frames: np.ndarray) -> dict[str, np.ndarray]:
-    """Per-channel stats of uint8 [T, H, W, C] frames in [0, 1], shaped (C, 1, 1) like LeRobot."""
-    picks = np.unique(
-        np.linspace(0, len(frames) - 1, min(len(frames), MAX_STAT_FRAMES)).astype(int)
-    )
-    sampled = frames[picks].astype(np.float64) / 255.0
-    pixels = sampled.reshape(-1, sampled.shape[-1])
-    stats = compute_stats(pixels)
-    stats = {k: (v if k == "count" else v.reshape(-1, 1, 1)) for k, v in stats.items()}
-    stats["count"] = np.array([len(picks)], dtype=np.int64)
+    """Per-channel stats of uint8 [T, H, W, C] frames in [0, 1], shaped (C, 1, 1) like LeRobot.
+
+    Computed exactly over all frames from 256-bin histograms (uint8 pixels take only 256
+    values), which costs one pass instead of a sort per quantile; count = frames."""
+    channels = frames.shape[-1]
+    pixels = frames.reshape(-1, channels)
+    total = len(pixels)
+    levels = np.arange(256, dtype=np.float64)
+    out: dict[str, list[float]] = {k: [] for k in STAT_KEYS if k != "count"}
+    for c in range(channels):
+        counts = np.bincount(pixels[:, c], minlength=256).astype(np.float64)
+        present = np.flatnonzero(counts)
+        mean = counts @ levels / total
+        out["min"].append(levels[present[0]])
+        out["max"].append(levels[present[-1]])
+        out["mean"].append(mean)
+        out["std"].append(np.sqrt(max(counts @ (levels - mean) ** 2 / total, 0.0)))
+        cumulative = np.cumsum(counts)
+        for name, q in QUANTILES.items():
+            # np.quantile's default (linear) rule on the sorted pixels, read off the histogram.
+            position = q * (total - 1)
+            low, high = np.floor(position), np.ceil(position)
+            below = levels[np.searchsorted(cumulative, low, side="right")]
+            above = levels[np.searchsorted(cumulative, high, side="right")]
+            out[name].append(below + (position - low) * (above - below))
+    stats = {k: np.asarray(v).reshape(-1, 1, 1) / 255.0 for k, v in out.items()}
+    stats["count"] = np.array([len(frames)], dtype=np.int64)
     return stats
 
 
@@ -650,6 +666,16 @@ class LeRobotDataset:
             out[key] = values
         return out
 
+    def episode_stats(self, episode: int) -> dict[str, dict[str, np.ndarray]]:
+        """The per-episode stats columns as {feature: {stat: array}} (nested lists restored)."""
+        row = self._episode_row(episode)
+        stats: dict[str, dict[str, np.ndarray]] = {}
+        for column, value in row.items():
+            if isinstance(column, str) and column.startswith("stats/"):
+                feature, name = column[len("stats/") :].rsplit("/", 1)
+                stats.setdefault(feature, {})[name] = _nested_array(value)
+        return stats
+
     def tasks_of(self, episode: int) -> list[str]:
         return [str(t) for t in self._episode_row(episode)["tasks"]]
 
@@ -668,6 +694,14 @@ class LeRobotDataset:
         offset = float(row[f"videos/{key}/from_timestamp"])
         wanted = offset + self.column("timestamp", self.episode_rows(episode)).astype(np.float64)
         return decode_frames(path, wanted)
+
+
+def _nested_array(value: Any) -> np.ndarray:
+    """pandas reads nested list cells as object arrays of arrays; stack them back."""
+    array = np.asarray(value)
+    if array.dtype == object:
+        return np.stack([_nested_array(v) for v in array])
+    return array
 
 
 def _nearest(sorted_times: np.ndarray, t: float) -> int:
