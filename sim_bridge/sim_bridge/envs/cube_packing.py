@@ -86,15 +86,18 @@ class CubePackingEnv(gym.Env):
             m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, f"{s}_finger_joint")]
             for s in ("left", "right")
         ]
-        self._pads = [name(m, mujoco.mjtObj.mjOBJ_GEOM, f"{s}_pad") for s in ("left", "right")]
-        gripper_bodies = {self._gripper_body} | {
+        # Per-geom lookups for the oracle: which cube a geom is (-1: none) and which part of the
+        # gripper (0 left pad, 1 right pad, 2 any other gripper geom, -1 not the gripper).
+        self._cube_of_geom = np.full(m.ngeom, -1)
+        for i, c in enumerate(scene.COLORS):
+            self._cube_of_geom[name(m, mujoco.mjtObj.mjOBJ_GEOM, f"{c}_geom")] = i
+        gripper_bodies = [self._gripper_body] + [
             name(m, mujoco.mjtObj.mjOBJ_BODY, f"{s}_finger") for s in ("left", "right")
-        }
-        self._gripper_geoms = np.array(
-            [g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies]
-        )
+        ]
+        self._gripper_part_of_geom = np.where(np.isin(m.geom_bodyid, gripper_bodies), 2, -1)
+        for part, side in enumerate(("left", "right")):
+            self._gripper_part_of_geom[name(m, mujoco.mjtObj.mjOBJ_GEOM, f"{side}_pad")] = part
         self._cube_body = {c: name(m, mujoco.mjtObj.mjOBJ_BODY, c) for c in scene.COLORS}
-        self._cube_geom = {c: name(m, mujoco.mjtObj.mjOBJ_GEOM, f"{c}_geom") for c in scene.COLORS}
         self._cube_qadr = {
             c: m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, f"{c}_joint")] for c in scene.COLORS
         }
@@ -148,21 +151,20 @@ class CubePackingEnv(gym.Env):
 
     def predicates(self) -> np.ndarray:
         d = self.data
-        ncon = d.ncon
-        g1, g2 = d.contact.geom1[:ncon], d.contact.geom2[:ncon]
-        holding, packed = [], []
-        for c in self.colors:
-            cube = self._cube_geom[c]
-            others = np.concatenate([g2[g1 == cube], g1[g2 == cube]])
-            both_pads = all(p in others for p in self._pads)
-            touched = bool(np.isin(others, self._gripper_geoms).any())
-            x, y, z = d.xpos[self._cube_body[c]]
-            lifted = z > scene.CUBE_HALF + LIFT_MARGIN
-            cx, cy = scene.CONTAINER_XY
-            inside = max(abs(x - cx), abs(y - cy)) < scene.CONTAINER_INNER_HALF
-            holding.append(both_pads and lifted)
-            packed.append(inside and z < scene.CONTAINER_RIM_Z and not touched)
-        return np.array(holding + packed + [not any(holding)], dtype=bool)
+        geoms = np.stack([d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]])
+        # touch[i, k]: cube i is in contact with gripper part k, found from either contact side.
+        touch = np.zeros((len(self.colors), 3), dtype=bool)
+        for a, b in ((0, 1), (1, 0)):
+            cube, part = self._cube_of_geom[geoms[a]], self._gripper_part_of_geom[geoms[b]]
+            hit = (cube >= 0) & (part >= 0)
+            touch[cube[hit], part[hit]] = True
+        xyz = np.array([d.xpos[self._cube_body[c]] for c in self.colors])
+        lifted = xyz[:, 2] > scene.CUBE_HALF + LIFT_MARGIN
+        offset = np.abs(xyz[:, :2] - scene.CONTAINER_XY).max(axis=1)
+        inside = offset < scene.CONTAINER_INNER_HALF
+        holding = touch[:, 0] & touch[:, 1] & lifted
+        packed = inside & (xyz[:, 2] < scene.CONTAINER_RIM_Z) & ~touch.any(axis=1)
+        return np.concatenate([holding, packed, [not holding.any()]])
 
     # ---- perturbations -------------------------------------------------------------------
 
