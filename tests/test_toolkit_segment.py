@@ -4,6 +4,7 @@ import hashlib
 
 import numpy as np
 import pytest
+import yaml
 from pacts_core.cli import main
 from pacts_core.data.lerobot import LeRobotDataset, LeRobotWriter, VideoEncoding
 from pacts_core.toolkit.annotation import AnnotationError, Keyframe
@@ -212,3 +213,36 @@ def test_cli_segment_and_label(setup, tmp_path, capsys):
     assert code == 2
     assert "unknown predicate '(packed pink)'" in capsys.readouterr().err
     assert not (tmp_path / "again").exists()
+
+
+def test_relabelling_a_labelled_copy_replaces_its_labels(setup, tmp_path):
+    base, domain, ds, _ = setup
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    first = LeRobotDataset(
+        write_labelled_dataset(ds, domain, labelling, tmp_path / "one", skills=list(skills))
+    )
+    relabelled = label_episodes(first, domain, annotation_from_oracle(first, domain), skills)
+    second = LeRobotDataset(
+        write_labelled_dataset(first, domain, relabelled, tmp_path / "two", skills=list(skills))
+    )
+    assert list(second.features) == list(first.features)  # replaced, not duplicated
+    for key in ("observation.predicates", "skill_index", "source.frame_index", "action"):
+        np.testing.assert_array_equal(second.episode(2)[key], first.episode(2)[key])
+
+
+def test_cli_check_oracle_fails_on_shifted_keyframes(setup, tmp_path, capsys):
+    base, _, _, _ = setup
+    keyframes = tmp_path / "keyframes.yaml"
+    args = ["label", str(base / "demo"), "--pddl", str(base / "pddl")]
+    assert main([*args, "--from-oracle", "--keyframes-out", str(keyframes)]) == 0
+    data = yaml.safe_load(keyframes.read_text())
+    first_change, following = data["episodes"][0][1], data["episodes"][0][2]
+    first_change["frame"] += 3  # 3 frames late: one frame beyond a 2-frame tolerance
+    assert first_change["frame"] < following["frame"]  # (phases are >= 4 frames at scale 2)
+    keyframes.write_text(yaml.safe_dump(data))
+    code = main([*args, "--annotations", str(keyframes), "--check-oracle", "--tolerance", "2"])
+    assert code == 1
+    assert "errors beyond +-2 frames" in capsys.readouterr().out
+    assert main(args + ["--annotations", str(keyframes)]) == 2
+    assert "nothing to do" in capsys.readouterr().err
