@@ -71,6 +71,22 @@ def test_expert_alone_packs_one_cube_and_leaves_the_others(env):
     assert set(skills) == {"pack_blue"} and 50 <= len(skills) <= 80
 
 
+def test_expert_retries_a_cube_taken_out_of_its_gripper(env):
+    obs, info = env.reset(seed=3)
+    expert = CubePackingExpert(seed=0)
+    expert.reset(env, order=["red", "green"])
+    perturbed = False
+    for _ in range(400):
+        action = expert.act(obs)
+        if expert.done:
+            break
+        obs, _, _, _, info = env.step(action)
+        if info["predicates"][0] and not perturbed:  # (holding red): take it away
+            perturbed, _ = env.unwrapped.perturb("unpack red")
+    assert perturbed and expert.done
+    assert info["predicates"][4:8].tolist() == [True, True, False, False]
+
+
 def test_default_order_is_a_seeded_permutation_of_the_unpacked_cubes(env):
     env.reset(seed=0, options={"packed": ["red"]})
     orders = []
