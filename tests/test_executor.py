@@ -227,6 +227,7 @@ def test_a_goal_made_unreachable_mid_run_fails_with_its_reason(cubes):
     assert executor.status is PlanState.FAILED
     assert events[-1].kind is EventKind.FAILED
     assert "no plan reaches (packed red)" in executor.message
+    assert "(pack red) needs (gripper_empty)" in executor.message
     assert not handles["pack_red"].running
 
 

@@ -65,7 +65,8 @@ def test_unsolvable_and_excluded(cubes, cube_planner):
     assert len(cube_planner.plan(cubes.initial_state, red)) == 1  # exclusion is per call
     busy = frozenset({"(holding green)"})  # gripper not empty: no pack applies
     assert cube_planner.plan(busy, red) is None
-    assert "found no sequence" in cube_planner.explain_unsolvable(busy, red)
+    assert cube_planner.explain_unsolvable(busy, red) == (
+        "(packed red) is out of reach from this state: (pack red) needs (gripper_empty)")
 
 
 def test_a_restricted_action_set_plans_only_with_those(cubes):
@@ -82,6 +83,12 @@ def test_negative_goals_plan_through_the_compiled_twins():
     plan = planner.plan(push.initial_state, goal)
     assert [a.name for a in plan] == ["(open_barrier)", "(align t)"]
     assert planner.plan(frozenset({"(through l)"}), goal) is None  # nothing undoes (through l)
+    assert "no available action makes (through l) false" in planner.explain_unsolvable(
+        frozenset({"(through l)"}), goal)
+    # Aligning needs the barrier open and nothing closes it: only the search can tell.
+    closed = push.parse_goal("(and (aligned t) (not (barrier_open)))")
+    assert planner.plan(push.initial_state, closed) is None
+    assert "found no sequence" in planner.explain_unsolvable(push.initial_state, closed)
 
 
 def test_push_barrier_plan_opens_the_barrier_first():

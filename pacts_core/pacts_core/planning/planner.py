@@ -134,16 +134,32 @@ class Planner:
 
     def explain_unsolvable(self, state: State, goal: Conditions,
                            exclude: Iterable[str] = ()) -> str:
-        """Why no plan exists, as precisely as a cheap relaxed check can tell."""
+        """Why no plan exists, as precisely as a cheap delete-relaxed check can tell."""
         excluded = frozenset(exclude)
         usable = [a for n, a in self.actions.items() if n not in excluded]
-        adds = frozenset().union(*(a.effect.true for a in usable))
         deletes = frozenset().union(*(a.effect.false for a in usable))
-        unreachable = [f"no available action makes {a} true"
-                       for a in sorted(goal.true - state - adds)]
-        unreachable += [f"no available action makes {a} false"
-                        for a in sorted((goal.false & state) - deletes)]
-        if unreachable:
-            return "; ".join(unreachable)
+        reasons = [f"no available action makes {a} false"
+                   for a in sorted((goal.false & state) - deletes)]
+        reachable, grew = set(state), True
+        while grew:  # atoms some sequence could make true, ignoring deletes and negations
+            grew = False
+            for action in usable:
+                if action.precondition.true <= reachable and not action.effect.true <= reachable:
+                    reachable |= action.effect.true
+                    grew = True
+        for atom in sorted(goal.true - reachable):
+            adders = [a for a in usable if atom in a.effect.true]
+            if not adders:
+                reasons.append(f"no available action makes {atom} true")
+                continue
+            blocked = "; ".join(f"{a.name} needs {_names(sorted(a.precondition.true - reachable))}"
+                                for a in adders)
+            reasons.append(f"{atom} is out of reach from this state: {blocked}")
+        if reasons:
+            return "; ".join(reasons)
         return (f"the planner ({self.engine_name}) found no sequence of the available actions "
                 f"that reaches the goal")
+
+
+def _names(atoms: Iterable[str]) -> str:
+    return ", ".join(atoms)
