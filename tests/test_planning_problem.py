@@ -1,5 +1,7 @@
 """Loading PDDL, grounding, and parsing goals/atoms/actions, with errors that name the culprit."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -147,3 +149,12 @@ def test_twelve_cube_variant_grounds_twelve_pack_actions():
     assert len(twelve.actions) == 12
     assert len(twelve.atoms) == 2 * 12 + 1
     assert len(twelve.goal.true) == 12
+
+
+def test_planning_imports_neither_ros_nor_simulators():
+    # pacts_core must stay importable without ROS and without the simulators (DESIGN section 2).
+    code = ("import sys, pacts_core.planning; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in "
+            "('rclpy', 'pacts_ros', 'sim_bridge', 'mujoco', 'pymunk')]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
