@@ -7,3 +7,8 @@ register(
     entry_point="sim_bridge.envs.cube_packing:CubePackingEnv",
     max_episode_steps=400,
 )
+register(
+    id="PACTS/PushBarrier-v0",
+    entry_point="sim_bridge.envs.push_barrier:PushBarrierEnv",
+    max_episode_steps=600,
+)

@@ -1,0 +1,284 @@
+"""Scripted expert for PushBarrier and its demonstration recorder.
+
+The expert presses the button (skill open_barrier), then pushes each block, in random order,
+to its goal (align_t, align_l): first to a pose in front of the gap, then through it, then onto
+the goal pose. Every push is chosen by PushPlanner (greedy search over push primitives simulated
+in a private copy of the world). Commanded targets form one continuous path that moves at most
+`travel_speed` px per control step, so the demonstrations have no jumps.
+"""
+
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from pacts_core.data.lerobot import LeRobotWriter
+from tqdm import tqdm
+
+from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout
+from sim_bridge.experts.push_barrier_paths import shortest_path, targets_along
+from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
+
+SKILLS = ("open_barrier", "align_t", "align_l")
+TASK = "open the barrier and align both blocks"
+CAMERA_KEY = "observation.images.camera"
+MAX_ATTEMPTS_PER_EPISODE = (
+    2  # failed demonstrations are dropped; give up past this many per wanted one
+)
+
+
+@dataclass(frozen=True)
+class PushBarrierExpertConfig:
+    finish_coverage: float = (
+        0.96  # a block is left once this aligned (0.95 counts), a margin for noise
+    )
+    gap_clearance: float = 10.0  # px between a block and the barrier at the gap waypoints
+    gap_edge_margin: float = 20.0  # px kept between a block and the gap's edge at the gap waypoints
+    pre_gap_tolerance: float = (
+        10.0  # px keypoint error at which the pose before the gap counts as reached
+    )
+    patience: int = 6  # pushes without gain before an aligned block (>= 0.95) is accepted as is
+    planner: PushPlannerConfig = field(default_factory=PushPlannerConfig)
+
+    def __post_init__(self):
+        if not 0 < self.finish_coverage <= 1:
+            raise ValueError(f"finish_coverage must be in (0, 1], got {self.finish_coverage}")
+        if self.gap_clearance < 0 or self.gap_edge_margin < 0:
+            raise ValueError("gap_clearance and gap_edge_margin must be >= 0")
+        if self.pre_gap_tolerance <= 0 or self.patience < 1:
+            raise ValueError("pre_gap_tolerance must be positive and patience >= 1")
+
+
+class PushBarrierExpert:
+    """Opens the barrier, then aligns the blocks one after another; `skill` names the current one."""
+
+    def __init__(self, *, seed: int | None = None, config: PushBarrierExpertConfig | None = None):
+        self.config = config or PushBarrierExpertConfig()
+        self.rng = np.random.default_rng(seed)
+        self.skill: str | None = None
+        self.done = True
+        self.env = None
+
+    def reset(self, env, order: list[str] | None = None) -> None:
+        """Plan for `env` (already reset); `order` of blocks defaults to a random one."""
+        self.env = env.unwrapped
+        if order is None:
+            order = [BLOCK_NAMES[i] for i in self.rng.permutation(len(BLOCK_NAMES))]
+        order = list(order)
+        if sorted(order) != sorted(BLOCK_NAMES):
+            raise ValueError(
+                f"order must list each block once, from {list(BLOCK_NAMES)}; got {order}"
+            )
+        self.order = order
+        layout = self.env.layout
+        self.planner = PushPlanner(layout, self.config.planner, seed=int(self.rng.integers(2**31)))
+        world = self.env.world
+        self.waypoints = {b: self._gap_waypoints(b) for b in BLOCK_NAMES}
+        self._phase = {b: "pre_gap" for b in BLOCK_NAMES}
+        self._finished = {b: False for b in BLOCK_NAMES}
+        self._stale = {b: 0 for b in BLOCK_NAMES}
+        self._best = {b: np.inf for b in BLOCK_NAMES}
+        self._queue: deque[np.ndarray] = deque()
+        self._target = world.agent_position.copy()
+        self._escape: tuple[str, np.ndarray] | None = None
+        self.done = False
+        self.skill = None
+        self._choose_skill()
+
+    # ---- the policy ----------------------------------------------------------------------
+    def act(self, obs) -> np.ndarray:
+        if self.env is None:
+            raise RuntimeError("call reset(env) before act(obs)")
+        if self.skill == "open_barrier" and self.env.world.barrier_open:
+            self._queue.clear()  # pressed: stop heading for the button
+        if not self._queue:
+            self._decide()
+        if self._queue:
+            self._target = self._queue.popleft()
+        return np.asarray(self._target, dtype=np.float32)
+
+    def _choose_skill(self) -> str | None:
+        world = self.env.world
+        if not world.barrier_open:
+            self.skill = "open_barrier"
+            return None
+        thr = self.env.layout.success_coverage
+        for b in self.order:
+            coverage = world.coverage(b)
+            if self._finished[b] and coverage < thr:
+                self._finished[b] = False  # knocked out of its goal: go back to it
+            if not self._finished[b] and coverage >= self.config.finish_coverage:
+                self._finished[b] = True
+        pending = [b for b in self.order if not self._finished[b]]
+        if not pending:
+            self.done = True
+            return None
+        self.skill = f"align_{pending[0]}"
+        return pending[0]
+
+    def _decide(self) -> None:
+        block = self._choose_skill()
+        if self.done:
+            return
+        world = self.env.world
+        if block is None:
+            self._go_to_button()
+            return
+        goal = self._subgoal(block)
+        escape = self._escape[1] if self._escape else None
+        last = self._escape[0] if self._escape else None
+        plan = self.planner.plan(
+            world, block, goal, self._target, escape_normal_local=escape, last_block=last
+        )
+        if plan is None:
+            self._queue.append(
+                self._target
+            )  # nowhere to push from this time: wait a step, resample
+            return
+        self._queue.extend(plan.targets)
+        self._escape = (block, plan.normal_local)
+        if self._phase[block] == "goal":
+            self._track_progress(block, plan.cost)
+
+    def _track_progress(self, block: str, predicted: float) -> None:
+        """After `patience` pushes that do not improve an aligned block, accept it as it is."""
+        if predicted < self._best[block] - 0.05:
+            self._best[block] = predicted
+            self._stale[block] = 0
+            return
+        self._stale[block] += 1
+        aligned = self.env.world.coverage(block) >= self.env.layout.success_coverage
+        if aligned and self._stale[block] >= self.config.patience:
+            self._finished[block] = True
+
+    def _subgoal(self, block: str) -> np.ndarray:
+        world = self.env.world
+        if world.through(block):
+            self._phase[block] = "goal"
+            return np.asarray(self.env.layout.goal_poses[block], float)
+        before, after = self.waypoints[block]
+        if self._phase[block] == "pre_gap":
+            error = self.planner.keypoint_cost(block, world.block_pose(block), before)
+            if error > self.config.pre_gap_tolerance:
+                return before
+            self._phase[block] = "post_gap"
+        return after
+
+    def _go_to_button(self) -> None:
+        world = self.env.world
+        lay = self.env.layout
+        obstacles = list(self.planner.obstacles(world).values())
+        path = shortest_path(self._target, lay.button_center, obstacles, 0.0, lay.size)
+        targets = targets_along(path, self.config.planner.travel_speed)
+        self._queue.extend(targets if targets else [self._target])
+
+    def _gap_waypoints(self, block: str) -> tuple[np.ndarray, np.ndarray]:
+        """Poses just before and just after the gap at the goal angle, on the block's own side
+        of the gap's centre line, so it can be pushed straight through."""
+        lay, cfg = self.env.layout, self.config
+        angle = lay.goal_poses[block][2]
+        rel = self.planner.sim.block_vertices(block, (0.0, 0.0, angle))
+        (xmin, ymin), (xmax, ymax) = rel.min(axis=0), rel.max(axis=0)
+        gy0, gy1 = lay.gap_y
+        centre = (gy0 + gy1) / 2.0 - (ymin + ymax) / 2.0
+        slack = (gy1 - gy0 - (ymax - ymin)) / 2.0
+        side = np.sign(lay.start_poses[block][1] - (gy0 + gy1) / 2.0)
+        y = centre + side * max(0.0, slack - cfg.gap_edge_margin)
+        before = np.array([lay.barrier_x[0] - cfg.gap_clearance - xmax, y, angle])
+        after = np.array([lay.barrier_x[1] + cfg.gap_clearance - xmin, y, angle])
+        return before, after
+
+
+def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
+    """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
+    L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env with seed
+    `seed + k`; failed attempts are skipped. Features: state, action, the oracle's dense
+    predicates (observation.predicates), the executing skill (skill_index, names = SKILLS) and,
+    when `camera`, the 96 x 96 camera as video."""
+    if int(episodes) != episodes or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes}")
+    out = Path(out)
+    if out.exists():
+        raise FileExistsError(f"dataset folder {out} already exists; pick a new folder")
+    env = gym.make("PACTS/PushBarrier-v0", obs_type="pixels_state" if camera else "state")
+    u = env.unwrapped
+    features = {
+        "observation.state": {
+            "dtype": "float32",
+            "shape": [len(u.state_names)],
+            "names": u.state_names,
+        },
+        "action": {"dtype": "float32", "shape": [len(u.action_names)], "names": u.action_names},
+        "observation.predicates": {
+            "dtype": "float32",
+            "shape": [len(u.predicate_names)],
+            "names": u.predicate_names,
+        },
+        "skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)},
+    }
+    if camera:
+        size = u.camera_size
+        features[CAMERA_KEY] = {
+            "dtype": "video",
+            "shape": [size, size, 3],
+            "names": ["height", "width", "channels"],
+        }
+    expert = PushBarrierExpert(seed=seed)
+    attempts = 0
+    try:
+        writer = LeRobotWriter(
+            out, fps=round(u.control_hz), robot_type="push_barrier", features=features
+        )
+        with writer, tqdm(total=episodes, desc="push_barrier demos", unit="episode") as bar:
+            while writer.num_episodes < episodes:
+                if attempts >= MAX_ATTEMPTS_PER_EPISODE * episodes:
+                    raise RuntimeError(
+                        f"only {writer.num_episodes} of {attempts} expert episodes succeeded"
+                    )
+                frames = demonstration(env, expert, seed=seed + attempts)
+                attempts += 1
+                if frames is None:
+                    tqdm.write(f"push_barrier: the expert failed with seed {seed + attempts - 1}")
+                    continue
+                writer.add_frames(frames, task=TASK)
+                writer.save_episode()
+                bar.update()
+    finally:
+        env.close()
+    return out
+
+
+def demonstration(env, expert: PushBarrierExpert, *, seed: int, order: list[str] | None = None):
+    """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
+    time limit. Frame t holds observation t and the action taken from it; the last frame is
+    the successful observation with the previous action repeated, so the final predicate
+    configuration (both blocks aligned) is in the data."""
+    obs, info = env.reset(seed=seed)
+    expert.reset(env, order=order)
+    pixels = isinstance(obs, dict)
+    columns: dict[str, list] = {
+        k: [] for k in ("observation.state", "action", "observation.predicates", "skill_index")
+    }
+    if pixels:
+        columns[CAMERA_KEY] = []
+
+    def add(action, skill):
+        columns["observation.state"].append(obs["state"] if pixels else obs)
+        columns["action"].append(action)
+        columns["observation.predicates"].append(info["predicates"])
+        columns["skill_index"].append(SKILLS.index(skill))
+        if pixels:
+            columns[CAMERA_KEY].append(obs["pixels"])
+
+    while True:
+        action = expert.act(obs)
+        skill = expert.skill
+        add(action, skill)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated:
+            add(action, skill)
+            break
+        if truncated:
+            return None
+    return {key: np.stack(values) for key, values in columns.items()}

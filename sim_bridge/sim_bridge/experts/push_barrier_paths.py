@@ -1,0 +1,102 @@
+"""Free-space paths for the PushBarrier pusher: shortest paths round convex obstacles, and
+target sequences along them at a bounded speed (so demonstrations never teleport)."""
+
+import heapq
+
+import numpy as np
+import shapely
+
+TOUCH_TOLERANCE = 0.5  # px: paths may run along an obstacle's boundary, not into it
+
+
+def exit_distance(
+    polygon: shapely.Polygon, origin: np.ndarray, direction: np.ndarray, reach: float = 1024.0
+) -> float:
+    """How far a ray from `origin` along unit `direction` runs before it leaves `polygon` (0 if outside)."""
+    if not polygon.contains(shapely.Point(origin)):
+        return 0.0
+    ray = shapely.LineString([origin, origin + direction * reach])
+    hits = shapely.get_coordinates(ray.intersection(polygon.exterior))
+    if len(hits) == 0:
+        return 0.0
+    return float(np.linalg.norm(hits - origin, axis=1).max())
+
+
+def shortest_path(
+    start, goal, obstacles: list[shapely.Polygon], low: float, high: float
+) -> list[np.ndarray]:
+    """Shortest polyline from start to goal round the obstacles (a visibility graph), inside the
+    square [low, high]^2. Obstacles that contain start or goal are ignored: the caller first
+    leaves the obstacle it is in. Falls back to the straight line when no path exists."""
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    ends = [shapely.Point(start), shapely.Point(goal)]
+    kept = [o for o in obstacles if not any(o.contains(e) for e in ends)]
+    solid = [o.buffer(-TOUCH_TOLERANCE, join_style="mitre") for o in kept]
+    direct = shapely.LineString([start, goal])
+    if not any(direct.intersects(s) for s in solid):
+        return [start, goal]
+    corners = [shapely.get_coordinates(o.exterior)[:-1] for o in kept]
+    nodes = np.concatenate([start[None], goal[None], *corners])
+    inside = np.all((nodes >= low) & (nodes <= high), axis=1)
+    inside[:2] = True
+    for s in solid:
+        inside &= ~shapely.contains_xy(s, nodes[:, 0], nodes[:, 1])
+    inside[:2] = True
+    nodes = nodes[inside]
+    i, j = np.triu_indices(len(nodes), k=1)
+    segments = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
+    blocked = np.zeros(len(segments), dtype=bool)
+    for s in solid:
+        blocked |= shapely.intersects(segments, s)
+    i, j = i[~blocked], j[~blocked]
+    lengths = np.linalg.norm(nodes[i] - nodes[j], axis=1)
+    neighbours: list[list[tuple[float, int]]] = [[] for _ in nodes]
+    for a, b, w in zip(i, j, lengths):
+        neighbours[a].append((w, b))
+        neighbours[b].append((w, a))
+    route = _dijkstra(neighbours, source=0, target=1)
+    if route is None:
+        return [start, goal]
+    return [nodes[k] for k in route]
+
+
+def _dijkstra(
+    neighbours: list[list[tuple[float, int]]], source: int, target: int
+) -> list[int] | None:
+    best = {source: 0.0}
+    parent = {source: -1}
+    queue = [(0.0, source)]
+    while queue:
+        dist, node = heapq.heappop(queue)
+        if node == target:
+            route = [node]
+            while parent[route[-1]] >= 0:
+                route.append(parent[route[-1]])
+            return route[::-1]
+        if dist > best[node]:
+            continue
+        for w, nxt in neighbours[node]:
+            if dist + w < best.get(nxt, np.inf):
+                best[nxt] = dist + w
+                parent[nxt] = node
+                heapq.heappush(queue, (dist + w, nxt))
+    return None
+
+
+def targets_along(points: list[np.ndarray], speed: float) -> list[np.ndarray]:
+    """Evenly spaced targets, at most `speed` px apart, from just after points[0] to points[-1]."""
+    if speed <= 0:
+        raise ValueError(f"speed must be positive, got {speed}")
+    pts = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-9])  # np.interp needs strictly increasing arc length
+    pts, seg = pts[keep], seg[seg > 1e-9]
+    total = float(seg.sum())
+    if total < 1e-9:
+        return []
+    count = int(np.ceil(total / speed))
+    along = np.concatenate([[0.0], np.cumsum(seg)])
+    wanted = total * np.arange(1, count + 1) / count
+    xs = np.interp(wanted, along, pts[:, 0])
+    ys = np.interp(wanted, along, pts[:, 1])
+    return list(np.stack([xs, ys], axis=1))

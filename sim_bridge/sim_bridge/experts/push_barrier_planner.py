@@ -1,0 +1,266 @@
+"""Greedy push-primitive search for the PushBarrier expert.
+
+Each decision samples pushes (a contact point on the block's outline, a direction within
++-max_turn of the inward normal, a length), scores each by simulating it from rest in a private
+copy of the world, then re-simulates the best few with their full approach from the agent's
+actual state and keeps the one whose predicted outcome is best. What the real environment then
+executes is exactly the re-simulated target sequence, so predictions hold to contact-cache noise.
+"""
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import shapely
+
+from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout
+from sim_bridge.envs.push_barrier_world import PushBarrierWorld, WorldState
+from sim_bridge.experts.push_barrier_paths import exit_distance, shortest_path, targets_along
+
+
+LAG_STEPS = 3  # control steps the PD agent needs to all but reach a target it was trailing
+
+
+@dataclass(frozen=True)
+class PushPlannerConfig:
+    candidates: int = 24  # pushes scored from rest per decision
+    finalists: int = 3  # of which this many are re-simulated with their approach
+    rounds: int = 3  # candidate rounds drawn at most while none is predicted to help
+    min_gain: float = 0.02  # px of keypoint error a push must be predicted to remove
+    push_speed: float = 12.0  # px per control step while pushing
+    fine_speed: float = 1.0  # px per control step of the slowest (shortest) pushes
+    approach_speed: float = 12.0  # px per control step on the last stretch to the contact
+    travel_speed: float = 20.0  # px per control step in free space: the agent's speed bound
+    standoff: float = 4.0  # px between agent and block before a push starts
+    obstacle_margin: float = 6.0  # px of clearance kept round blocks while travelling
+    max_turn: float = 0.5  # rad between push direction and the inward normal
+    max_length: float = 100.0  # px of the longest push
+    min_length: float = 1.0  # px of the longest push once the block is almost aligned
+    hold_steps: int = (
+        2  # control steps the target rests at the end of a push (the agent catches up)
+    )
+    disturb_weight: float = 3.0  # penalty per px that the other block is moved
+
+    def __post_init__(self):
+        for name in ("candidates", "finalists", "rounds", "hold_steps"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.finalists > self.candidates:
+            raise ValueError(
+                f"finalists ({self.finalists}) cannot exceed candidates ({self.candidates})"
+            )
+        for name in (
+            "push_speed",
+            "fine_speed",
+            "approach_speed",
+            "travel_speed",
+            "standoff",
+            "max_length",
+            "min_length",
+        ):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.min_length > self.max_length:
+            raise ValueError(
+                f"min_length ({self.min_length}) exceeds max_length ({self.max_length})"
+            )
+
+
+@dataclass(frozen=True)
+class PushPlan:
+    targets: list[np.ndarray]  # agent targets, one per control step: approach, then the push
+    cost: float  # predicted keypoint error of the pushed block afterwards (px)
+    normal_local: np.ndarray  # outward normal of the contact in the block's frame
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    start: np.ndarray  # agent position before the push
+    normal: np.ndarray  # outward contact normal, world frame
+    normal_local: np.ndarray
+    push: list[np.ndarray]  # the push's targets
+    score: float
+
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def _outward_edges(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Edge start points, edge vectors and unit outward normals of a simple polygon."""
+    starts = outline
+    vectors = np.roll(outline, -1, axis=0) - outline
+    normals = np.stack([vectors[:, 1], -vectors[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    x, y = outline[:, 0], outline[:, 1]
+    if (x * np.roll(y, -1) - np.roll(x, -1) * y).sum() < 0:  # clockwise: flip to point outward
+        normals = -normals
+    return starts, vectors, normals
+
+
+class PushPlanner:
+    def __init__(self, layout: PushBarrierLayout, config: PushPlannerConfig, seed: int):
+        self.layout = layout
+        self.config = config
+        self.rng = np.random.default_rng(seed)
+        self.sim = PushBarrierWorld(layout)
+        self.edges = {
+            name: _outward_edges(shape.outline) for name, shape in self.sim.shapes.items()
+        }
+
+    # ---- scoring -------------------------------------------------------------------------
+    def keypoint_cost(self, name: str, pose, goal) -> float:
+        """Mean distance between the block's outline vertices at `pose` and at `goal` (px)."""
+        a = self.sim.block_vertices(name, pose)
+        b = self.sim.block_vertices(name, goal)
+        return float(np.linalg.norm(a - b, axis=1).mean())
+
+    def _outcome(
+        self, name: str, state: WorldState, goal, current: float, steps: float
+    ) -> tuple[float, float]:
+        """(block cost, score) of the private world after a simulated primitive of `steps`
+        control steps. The score ranks pushes that help by error removed per step (faster is
+        better at every scale), before pushes that do not help, by how much they hurt."""
+        cost = self.keypoint_cost(name, self.sim.block_pose(name), goal)
+        other = [b for b in BLOCK_NAMES if b != name]
+        disturbed = sum(
+            self.keypoint_cost(b, self.sim.block_pose(b), state.block_poses[b]) for b in other
+        )
+        gain = current - cost - self.config.disturb_weight * disturbed
+        return cost, (-gain / max(steps, 1.0) if gain > 0 else -gain)
+
+    def _run(self, state: WorldState, targets: list[np.ndarray]) -> None:
+        self.sim.restore(state)
+        for target in targets:
+            self.sim.step(target)
+
+    # ---- geometry ------------------------------------------------------------------------
+    def obstacles(self, world: PushBarrierWorld) -> dict[str, shapely.Polygon]:
+        """Where the agent's centre must not go while travelling: blocks' hulls grown by radius + margin."""
+        grow = self.layout.agent_radius + self.config.obstacle_margin
+        # Mitred growth keeps the hull's few corners: a small visibility graph.
+        return {
+            b: world.block_polygon(b).convex_hull.buffer(grow, join_style="mitre")
+            for b in BLOCK_NAMES
+        }
+
+    def _route(
+        self, world, name, start, escape_normal_local, last_block, cand: _Candidate
+    ) -> list[np.ndarray]:
+        """Targets from `start` to the candidate's start point without touching either block."""
+        cfg = self.config
+        obstacles = self.obstacles(world)
+        points = [np.asarray(start, float)]
+        for b, hull in obstacles.items():
+            if hull.contains(shapely.Point(points[0])):
+                pose = world.block_pose(b)
+                if b == last_block and escape_normal_local is not None:
+                    away = _rotation(pose[2]) @ escape_normal_local
+                else:
+                    away = points[0] - pose[:2]
+                away = away / max(np.linalg.norm(away), 1e-9)
+                points.append(points[0] + away * (exit_distance(hull, points[0], away) + 1.0))
+        # Leave the pushed block's hull straight along the contact normal: T and L are orthogonally
+        # convex, so that line never crosses the block.
+        outside = cand.start + cand.normal * (
+            exit_distance(obstacles[name], cand.start, cand.normal) + 1.0
+        )
+        free = shortest_path(points[-1], outside, list(obstacles.values()), 0.0, self.layout.size)
+        travel = targets_along(points + free[1:], cfg.travel_speed)
+        approach = targets_along([outside, cand.start], cfg.approach_speed)
+        return travel + approach
+
+    # ---- search --------------------------------------------------------------------------
+    def plan(
+        self,
+        world: PushBarrierWorld,
+        name: str,
+        goal,
+        start,
+        escape_normal_local: np.ndarray | None = None,
+        last_block: str | None = None,
+    ) -> PushPlan | None:
+        """The best push of block `name` toward pose `goal`, with the travel from target `start`.
+        Rounds of candidates are drawn until one is predicted to reduce the block's error;
+        after `rounds` without, the best found is returned anyway (to leave a local minimum)."""
+        cfg = self.config
+        state = world.snapshot()
+        pose = np.asarray(state.block_poses[name])
+        current = self.keypoint_cost(name, pose, goal)
+        longest = float(np.clip(1.5 * current, cfg.min_length, cfg.max_length))
+        best = None
+        for _ in range(cfg.rounds):
+            candidates = self._sample(world, name, pose, state, goal, start, current, longest)
+            candidates.sort(key=lambda c: c.score)
+            for cand in candidates[: cfg.finalists]:
+                targets = (
+                    self._route(world, name, start, escape_normal_local, last_block, cand)
+                    + cand.push
+                )
+                self._run(state, targets)
+                cost, score = self._outcome(name, state, goal, current, len(targets))
+                if best is None or score < best[0]:
+                    best = (
+                        score,
+                        PushPlan(targets=targets, cost=cost, normal_local=cand.normal_local),
+                    )
+            if best is not None and best[1].cost < current - cfg.min_gain:
+                break
+        return None if best is None else best[1]
+
+    def _sample(self, world, name, pose, state, goal, start, current, longest) -> list[_Candidate]:
+        """Pushes simulated from rest; each is cut at the step where its score is best."""
+        cfg, lay, rng = self.config, self.layout, self.rng
+        starts, vectors, normals = self.edges[name]
+        weights = np.linalg.norm(vectors, axis=1)
+        rot = _rotation(pose[2])
+        block_poly = world.block_polygon(name)
+        others = [world.block_polygon(b) for b in BLOCK_NAMES if b != name]
+        reach = lay.agent_radius + cfg.standoff
+        # Short pushes go slowly, so that the PD-driven agent tracks them to a fraction of a px.
+        speed = float(np.clip(longest / 4.0, cfg.fine_speed, cfg.push_speed))
+        out = []
+        for _ in range(cfg.candidates):
+            e = rng.choice(len(weights), p=weights / weights.sum())
+            local = starts[e] + vectors[e] * rng.uniform(0.1, 0.9)
+            normal = rot @ normals[e]
+            first = pose[:2] + rot @ local + normal * reach
+            if np.any(first < 0.0) or np.any(first > lay.size):
+                continue
+            point = shapely.Point(first)
+            if point.distance(block_poly) < reach - 0.5 or any(
+                point.distance(o) < lay.agent_radius + 1.0 for o in others
+            ):
+                continue  # the agent would not fit there (a notch, or the other block)
+            direction = _rotation(rng.uniform(-cfg.max_turn, cfg.max_turn)) @ -normal
+            reach_out = cfg.standoff + rng.uniform(0.5, 1.0) * longest
+            push = targets_along([first, first + direction * reach_out], speed)
+            travel = np.linalg.norm(first - np.asarray(start)) / cfg.travel_speed
+            self.sim.restore(replace(state, agent_position=tuple(first), agent_velocity=(0.0, 0.0)))
+            best_score, best_reach = np.inf, None
+            # The agent runs on past the last target while it catches up (PD lag).
+            for target in push + [push[-1]] * LAG_STEPS:
+                self.sim.step(target)
+                if np.allclose(self.sim.block_pose(name), pose, atol=1e-6):
+                    continue  # not in contact yet
+                # Its motion along the line does not depend on contact (it is kinematic) and
+                # quasi-static pushing depends only on how far it got: a push ending here
+                # leaves the block as it is now.
+                reached = float(np.dot(self.sim.agent_position - first, direction))
+                steps = np.ceil(reached / speed) + cfg.hold_steps + travel
+                _, score = self._outcome(name, state, goal, current, steps)
+                if score < best_score:
+                    best_score, best_reach = score, reached
+            if best_reach is None:
+                continue  # never touched the block
+            cut = targets_along([first, first + direction * best_reach], speed)
+            out.append(
+                _Candidate(
+                    start=first,
+                    normal=normal,
+                    normal_local=normals[e],
+                    push=cut + [cut[-1]] * cfg.hold_steps,
+                    score=best_score,
+                )
+            )
+        return out
