@@ -25,5 +25,5 @@ class SinusoidalTimeEmbedding(nn.Module):
 
 def time_mlp(dim: int) -> nn.Sequential:
     return nn.Sequential(
-        SinusoidalTimeEmbedding(dim), nn.Linear(dim, dim * 4), nn.Mish(), nn.Linear(dim * 4, dim)
+        SinusoidalTimeEmbedding(dim), nn.Linear(dim, dim * 4), nn.SiLU(), nn.Linear(dim * 4, dim)
     )

@@ -13,7 +13,7 @@ class MLPStateEncoder(nn.Module):
         layers: list[nn.Module] = []
         width = state_dim
         for hidden in hidden_dims:
-            layers += [nn.Linear(width, hidden), nn.Mish()]
+            layers += [nn.Linear(width, hidden), nn.SiLU()]
             width = hidden
         layers.append(nn.Linear(width, output_dim))
         self.net = nn.Sequential(*layers)

@@ -13,7 +13,7 @@ class PredicateHead(nn.Module):
         layers: list[nn.Module] = []
         width = cond_dim
         for hidden in hidden_dims:
-            layers += [nn.Linear(width, hidden), nn.Mish()]
+            layers += [nn.Linear(width, hidden), nn.SiLU()]
             width = hidden
         layers.append(nn.Linear(width, horizon * num_predicates))
         self.net = nn.Sequential(*layers)

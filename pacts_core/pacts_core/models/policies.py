@@ -8,6 +8,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from pacts_core.data.normalize import labels_to_signed, signed_to_beliefs
 from pacts_core.models.configs import (
     ActionOnlyConfig,
     CFMConfig,
@@ -79,6 +80,10 @@ class Policy(nn.Module):
         self.config = config
         self.encoder = build_encoder(config)
 
+    def forward(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
+        """The training loss, as forward so that DistributedDataParallel syncs its gradients."""
+        return self.compute_loss(batch)
+
     def encode(self, batch: Batch) -> torch.Tensor:
         return self.encoder(batch["state"], batch.get("images"))
 
@@ -105,7 +110,7 @@ class GenerativePolicy(Policy):
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         parts = [batch["action"]]
         if self.has_beliefs:
-            parts.append(batch["predicates"] * 2.0 - 1.0)
+            parts.append(labels_to_signed(batch["predicates"]))
         y0 = torch.cat(parts, dim=-1)
         per_element = self.objective.loss(self.backbone, y0, self.encode(batch))
         loss = per_element.mean()
@@ -122,8 +127,7 @@ class GenerativePolicy(Policy):
         actions = y[..., : self.action_dim]
         if not self.has_beliefs:
             return actions, None
-        beliefs = ((y[..., self.action_dim :] + 1.0) / 2.0).clamp(0.0, 1.0)
-        return actions, beliefs
+        return actions, signed_to_beliefs(y[..., self.action_dim :])
 
 
 class PredicateOnlyPolicy(Policy):
@@ -151,7 +155,7 @@ class MultiTaskPolicy(Policy):
 
     def __init__(self, config: MultiTaskConfig):
         super().__init__(config)
-        self.action_dim = config.action_dim
+        self.action_dim = self.channels = config.action_dim
         self.backbone = build_backbone(config, self.action_dim, self.encoder.output_dim)
         self.objective = build_objective(config)
         self.head = PredicateHead(self.encoder.output_dim, config.horizon,

@@ -26,7 +26,7 @@ class TimeTokenTransformer(nn.Module):
         self.input_proj = nn.Linear(input_dim, n_emb)
         self.position = nn.Parameter(torch.zeros(1, horizon, n_emb))
         self.time_embedding = SinusoidalTimeEmbedding(n_emb)
-        self.cond_proj = nn.Sequential(nn.Linear(global_cond_dim, n_emb), nn.Mish(),
+        self.cond_proj = nn.Sequential(nn.Linear(global_cond_dim, n_emb), nn.SiLU(),
                                        nn.Linear(n_emb, n_emb))
         self.memory_position = nn.Parameter(torch.zeros(1, 2, n_emb))
         layer = nn.TransformerDecoderLayer(
@@ -42,7 +42,7 @@ class TimeTokenTransformer(nn.Module):
     def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
                 ) -> torch.Tensor:
         """sample [B, H, input_dim], timestep [B], global_cond [B, D] -> [B, H, input_dim]."""
-        if sample.shape[1] != self.horizon:
+        if not torch.jit.is_tracing() and sample.shape[1] != self.horizon:
             raise ValueError(f"expected horizon {self.horizon}, got {sample.shape[1]}")
         tokens = self.input_proj(sample) + self.position
         memory = torch.stack(

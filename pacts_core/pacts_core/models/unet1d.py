@@ -6,12 +6,13 @@ from torch import nn
 from pacts_core.models.embeddings import time_mlp
 
 
+# SiLU rather than Diffusion Policy's Mish: same role, ~5x faster forward+backward on CPU here.
 class Conv1dBlock(nn.Sequential):
     def __init__(self, in_channels: int, out_channels: int, kernel_size: int, n_groups: int):
         super().__init__(
             nn.Conv1d(in_channels, out_channels, kernel_size, padding=kernel_size // 2),
             nn.GroupNorm(n_groups, out_channels),
-            nn.Mish(),
+            nn.SiLU(),
         )
 
 
@@ -23,7 +24,7 @@ class FiLMResidualBlock(nn.Module):
         super().__init__()
         self.block1 = Conv1dBlock(in_channels, out_channels, kernel_size, n_groups)
         self.block2 = Conv1dBlock(out_channels, out_channels, kernel_size, n_groups)
-        self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, out_channels * 2))
+        self.film = nn.Sequential(nn.SiLU(), nn.Linear(cond_dim, out_channels * 2))
         self.residual = (
             nn.Conv1d(in_channels, out_channels, 1) if in_channels != out_channels else nn.Identity()
         )
@@ -81,7 +82,7 @@ class ConditionalUnet1D(nn.Module):
     def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
                 ) -> torch.Tensor:
         """sample [B, H, input_dim], timestep [B], global_cond [B, D] -> [B, H, input_dim]."""
-        if sample.shape[1] % (2 ** self.downsamples):
+        if not torch.jit.is_tracing() and sample.shape[1] % (2 ** self.downsamples):
             raise ValueError(
                 f"horizon {sample.shape[1]} must be divisible by {2 ** self.downsamples} "
                 f"for a UNet with {self.downsamples + 1} levels"

@@ -1,0 +1,96 @@
+"""Windowed training samples: (observation history, x = a_t..a_{t+H-1}, z = p_{t+1}..p_{t+H})."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from pacts_core.data.normalize import MinMaxNormalizer
+
+
+@dataclass
+class EpisodeArrays:
+    """One episode as arrays; T frames each."""
+
+    state: np.ndarray
+    """[T, state_dim] float."""
+    action: np.ndarray
+    """[T, action_dim] float."""
+    predicates: np.ndarray | None = None
+    """[T, J] labels in {0, 1}; row t is what holds at frame t."""
+    images: np.ndarray | None = None
+    """[T, H, W, 3] uint8 camera frames."""
+
+    def __post_init__(self):
+        t = len(self.state)
+        if t == 0:
+            raise ValueError("episode has no frames")
+        for name in ("action", "predicates", "images"):
+            value = getattr(self, name)
+            if value is not None and len(value) != t:
+                raise ValueError(f"episode {name} has {len(value)} frames, state has {t}")
+        for name in ("state", "action"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"episode {name} contains NaN or inf")
+
+
+class WindowDataset(torch.utils.data.Dataset):
+    """Every frame t of every episode is one sample; windows are padded at episode ends."""
+
+    def __init__(
+        self,
+        episodes: list[EpisodeArrays],
+        n_obs_steps: int,
+        horizon: int,
+        state_normalizer: MinMaxNormalizer,
+        action_normalizer: MinMaxNormalizer,
+    ):
+        if not episodes:
+            raise ValueError("no episodes to train on")
+        self.state = state_normalizer.normalize(
+            torch.from_numpy(np.concatenate([e.state for e in episodes]).astype(np.float32)))
+        self.action = action_normalizer.normalize(
+            torch.from_numpy(np.concatenate([e.action for e in episodes]).astype(np.float32)))
+        has_predicates = [e.predicates is not None for e in episodes]
+        has_images = [e.images is not None for e in episodes]
+        if len(set(has_predicates)) > 1 or len(set(has_images)) > 1:
+            raise ValueError("episodes disagree on which features they have")
+        self.predicates = (
+            torch.from_numpy(np.concatenate([e.predicates for e in episodes]).astype(np.float32))
+            if has_predicates[0] else None
+        )
+        self.images = (
+            torch.from_numpy(np.concatenate([e.images for e in episodes])) if has_images[0] else None
+        )
+        lengths = np.array([len(e.state) for e in episodes])
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        frame_start = np.repeat(starts, lengths)
+        frame_length = np.repeat(lengths, lengths)
+        frame_t = np.concatenate([np.arange(n) for n in lengths])
+        base = frame_start + frame_t
+        self.obs_index = torch.from_numpy(self._clamped(
+            base, frame_start, frame_length, np.arange(-n_obs_steps + 1, 1)))
+        self.action_index = torch.from_numpy(self._clamped(
+            base, frame_start, frame_length, np.arange(0, horizon)))
+        self.predicate_index = torch.from_numpy(self._clamped(
+            base, frame_start, frame_length, np.arange(1, horizon + 1)))
+
+    @staticmethod
+    def _clamped(base, start, length, offsets) -> np.ndarray:
+        local = (base - start)[:, None] + offsets[None, :]
+        return start[:, None] + np.clip(local, 0, length[:, None] - 1)
+
+    def __len__(self) -> int:
+        return len(self.obs_index)
+
+    def __getitems__(self, indices: list[int]) -> dict[str, torch.Tensor]:
+        idx = torch.as_tensor(indices)
+        batch = {"state": self.state[self.obs_index[idx]], "action": self.action[self.action_index[idx]]}
+        if self.predicates is not None:
+            batch["predicates"] = self.predicates[self.predicate_index[idx]]
+        if self.images is not None:
+            batch["images"] = self.images[self.obs_index[idx]]
+        return batch
+
+    def __getitem__(self, index: int) -> dict[str, torch.Tensor]:
+        return {k: v[0] for k, v in self.__getitems__([index]).items()}

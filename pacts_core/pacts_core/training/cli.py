@@ -1,0 +1,59 @@
+"""`pacts train --config run.yaml [--set train.steps=500 policy.backbone.kind=transformer] [--resume]`."""
+
+import argparse
+from pathlib import Path
+
+import yaml
+
+from pacts_core.training.config import RunConfig
+
+
+def apply_overrides(data: dict, overrides: list[str]) -> dict:
+    """Dotted `key=value` overrides; values parse as YAML (numbers, lists, booleans)."""
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"override {item!r} is not key=value")
+        key, raw = item.split("=", 1)
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ValueError(f"override {key!r}: {part!r} is not a mapping")
+        node[parts[-1]] = yaml.safe_load(raw)
+    return data
+
+
+def load_run_config(path: str | None, overrides: list[str]) -> RunConfig:
+    data = {}
+    if path is not None:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: a run config must be a mapping")
+    data = apply_overrides(data, overrides)
+    known = set(RunConfig.__dataclass_fields__)
+    unknown = set(data) - known
+    if unknown:
+        raise ValueError(f"unknown run config keys {sorted(unknown)}; expected {sorted(known)}")
+    return RunConfig(**data)
+
+
+def run_train(args: argparse.Namespace) -> int:
+    run = load_run_config(args.config, args.set)
+    from pacts_core.training.run import trainer_from_run  # deferred: torch import is slow
+
+    trainer = trainer_from_run(run)
+    if args.resume:
+        trainer.resume(Path(run.output) / "last")
+    trainer.fit()
+    print(f"checkpoint: {Path(run.output) / 'last'}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("train", help="train a policy on a LeRobot v3 dataset")
+    parser.add_argument("--config", help="run config YAML (see configs/)")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="dotted overrides, e.g. train.steps=500")
+    parser.add_argument("--resume", action="store_true", help="continue from <output>/last")
+    parser.set_defaults(func=run_train)

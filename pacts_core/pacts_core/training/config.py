@@ -1,0 +1,80 @@
+"""Training configuration: the optimiser loop (TrainConfig) and a whole run (RunConfig)."""
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from pacts_core.models.configs import APPROACHES
+
+
+@dataclass
+class TrainConfig:
+    """How to optimise."""
+
+    steps: int = 2000
+    """Optimiser steps."""
+    batch_size: int = 256
+    """Global batch size (split across DDP ranks)."""
+    lr: float = 3e-4
+    """Peak learning rate of AdamW."""
+    weight_decay: float = 1e-6
+    """AdamW weight decay."""
+    betas: tuple[float, float] = (0.95, 0.999)
+    """AdamW betas."""
+    warmup_steps: int = 100
+    """Linear warm-up before the cosine decay."""
+    ema_decay: float = 0.999
+    """Upper bound of the EMA decay (it ramps up from 0 as (1 + n) / (10 + n))."""
+    grad_clip: float = 1.0
+    """Max gradient norm."""
+    checkpoint_every: int = 500
+    """Write a checkpoint every N steps (and at the end)."""
+    seed: int = 0
+    """Seeds data order, noise and initialisation."""
+
+    def __post_init__(self):
+        self.betas = tuple(self.betas)
+        for name in ("steps", "batch_size", "checkpoint_every"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.lr <= 0 or self.grad_clip <= 0:
+            raise ValueError("TrainConfig.lr and grad_clip must be > 0")
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ValueError(f"TrainConfig.ema_decay must be in [0, 1), got {self.ema_decay}")
+        if self.warmup_steps < 0:
+            raise ValueError("TrainConfig.warmup_steps must be >= 0")
+
+
+@dataclass
+class RunConfig:
+    """One training run: which data, which approach, where to write (the `pacts train` file)."""
+
+    dataset: str = ""
+    """Path of a LeRobot v3 dataset."""
+    output: str = ""
+    """Run directory (checkpoints/ and last/ go under it)."""
+    approach: str = "pacts"
+    """pacts | action_only | predicate_only | multitask."""
+    skill: str = ""
+    """Skill name stored in the checkpoint (default: the dataset's single task)."""
+    state_key: str = "observation.state"
+    """Low-dim state feature."""
+    action_key: str = "action"
+    """Action feature."""
+    predicate_key: str = "observation.predicates"
+    """Dense predicate label feature."""
+    image_key: str | None = None
+    """Camera video feature, or None for state-only policies."""
+    policy: dict[str, Any] = field(default_factory=dict)
+    """PolicyConfig fields; backbone and objective carry a 'kind' (unet|transformer, ddpm|cfm)."""
+    train: TrainConfig = field(default_factory=TrainConfig)
+    """Optimiser settings."""
+
+    def __post_init__(self):
+        if isinstance(self.train, dict):
+            self.train = TrainConfig(**self.train)
+        if self.approach not in APPROACHES:
+            raise ValueError(f"unknown approach {self.approach!r}; expected one of {sorted(APPROACHES)}")
+        if not self.dataset:
+            raise ValueError("RunConfig.dataset is required")
+        if not self.output:
+            raise ValueError("RunConfig.output is required")

@@ -1,0 +1,41 @@
+"""Builds a Trainer from a RunConfig: dataset -> normalisers -> policy config -> trainer."""
+
+import numpy as np
+
+from pacts_core.data.episodes import EpisodeSource, load_episodes
+from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.data.windows import WindowDataset
+from pacts_core.models.configs import PolicyConfig
+from pacts_core.training.config import RunConfig
+from pacts_core.training.trainer import Trainer
+
+
+def trainer_from_source(run: RunConfig, source: EpisodeSource) -> Trainer:
+    policy_fields = {**run.policy, "approach": run.approach}
+    observation = dict(policy_fields.get("observation", {}))
+    observation["state_dim"] = source.episodes[0].state.shape[1]
+    if source.episodes[0].images is not None:
+        observation["image_shape"] = list(source.episodes[0].images.shape[1:3])
+    policy_fields["observation"] = observation
+    policy_fields["action_dim"] = source.episodes[0].action.shape[1]
+    policy_fields["predicate_names"] = source.predicate_names
+    config = PolicyConfig.from_dict(policy_fields)
+    normalizers = {
+        "state": MinMaxNormalizer.fit(np.concatenate([e.state for e in source.episodes])),
+        "action": MinMaxNormalizer.fit(np.concatenate([e.action for e in source.episodes])),
+    }
+    dataset = WindowDataset(source.episodes, config.observation.n_obs_steps, config.horizon,
+                            normalizers["state"], normalizers["action"])
+    skill = run.skill or (source.tasks[0] if len(source.tasks) == 1 else "")
+    metadata = {"skill": skill, "state_names": source.state_names,
+                "action_names": source.action_names, "fps": source.fps, "dataset": run.dataset}
+    return Trainer(config, run.train, dataset, normalizers, metadata, run.output)
+
+
+def trainer_from_run(run: RunConfig) -> Trainer:
+    from pacts_core.data.lerobot import LeRobotDataset  # deferred: pyarrow/av import is slow
+
+    source = load_episodes(LeRobotDataset(run.dataset), run.state_key, run.action_key,
+                           run.predicate_key if run.approach != "action_only" else None,
+                           run.image_key)
+    return trainer_from_source(run, source)
