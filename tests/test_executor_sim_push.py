@@ -128,3 +128,30 @@ def test_a_novel_goal_aligns_only_the_l(problem):
     assert executor.status is PlanState.SUCCEEDED, executor.message
     assert handles["align_t"].starts == 0 and executor.replans == 0
     assert sim.oracle()["(aligned l)"]
+
+
+def test_nudging_an_aligned_block_mid_skill_is_redone_after_it(problem):
+    sim, handles, executor = make(problem, seed=2)
+    assert executor.set_goal(problem.goal.text)[1] == "(align t)"
+    nudged = []
+
+    def nudge_t_while_l_goes_through(s):
+        truth = s.oracle()
+        if not nudged and executor.active_skill == "align_l" and truth["(through l)"] \
+                and truth["(aligned t)"]:
+            ok, msg = s.env.unwrapped.perturb("nudge t")
+            assert ok, msg
+            nudged.append(s.time)
+
+    sim.hooks.append(nudge_t_while_l_goes_through)
+    events = run(sim, executor)
+    assert nudged, "the perturbation never fired"
+    assert executor.status is PlanState.SUCCEEDED, executor.message
+    violation = next(e for e in events if e.kind is EventKind.VIOLATION)
+    assert "(aligned t)" in violation.message
+    # align_l did not need (aligned t): it kept running, and the T was realigned after it.
+    replanned = next(e for e in events if e.kind is EventKind.REPLANNED)
+    assert replanned.plan == ("(align l)", "(align t)") and replanned.active_skill == "align_l"
+    assert handles["align_l"].starts == 1 and handles["align_t"].starts == 2
+    truth = sim.oracle()
+    assert truth["(aligned t)"] and truth["(aligned l)"]
