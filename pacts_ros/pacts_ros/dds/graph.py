@@ -8,6 +8,7 @@ from the ParticipantEntitiesInfo snapshots every ROS participant publishes on
 from __future__ import annotations
 
 import threading
+import time
 from collections import defaultdict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -24,7 +25,14 @@ from cyclonedds.sub import DataReader
 
 from . import wire
 from .idl import ros_type_name
-from .qos import HistoryPolicy, QoSProfile, dds_qos, qos_profile_latched
+from .qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    dds_qos,
+    qos_profile_latched,
+)
 from .typesupport import registry
 
 if TYPE_CHECKING:
@@ -207,3 +215,65 @@ class GraphCache:
         for reader in (self._participants, self._publications, self._subscriptions,
                        self._discovery):
             wire.delete(reader)
+
+
+def settle(graph: GraphCache, max_s: float, quiet_s: float = 0.3, min_s: float = 0.3) -> None:
+    """Wait until discovery stops changing (or max_s passes): all a daemon-less CLI can do."""
+    start = time.monotonic()
+    last_change = start
+    previous: Any = None
+    while True:
+        now = time.monotonic()
+        snapshot = (
+            sorted((n.namespace, n.name, len(n.readers), len(n.writers)) for n in graph.nodes()),
+            sorted((e.topic, e.dds_type) for e in graph.endpoints(writers=True)),
+            sorted((e.topic, e.dds_type) for e in graph.endpoints(writers=False)),
+        )
+        if snapshot != previous:
+            previous, last_change = snapshot, now
+        elapsed = now - start
+        if elapsed >= max_s or (elapsed >= min_s and now - last_change >= quiet_s):
+            return
+        time.sleep(0.05)
+
+
+def wait_for_topic_types(graph: GraphCache, topic: str, wait_s: float) -> set[str]:
+    """The ROS types seen on a topic; waits up to wait_s for the first endpoint."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        types = graph.topic_names_and_types().get(topic, set())
+        if types or time.monotonic() >= deadline:
+            return types
+        time.sleep(0.05)
+
+
+def wait_for_publisher(graph: GraphCache, topic: str, wait_s: float) -> bool:
+    deadline = time.monotonic() + wait_s
+    while not publishers_of(graph, topic):
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def publishers_of(graph: GraphCache, topic: str) -> list[Endpoint]:
+    return [e for e in graph.endpoints(writers=True) if e.topic == wire.topic_dds_name(topic)]
+
+
+def matching_reader_qos(graph: GraphCache, topic: str, depth: int) -> QoSProfile:
+    """A reader profile every current publisher can serve (rosbag2 and ros2 CLI adapt the
+    same way): reliable only if all are, transient_local only if all are."""
+    writers = publishers_of(graph, topic)
+    reliable = bool(writers) and all(_has_policy(e.qos, "Reliability.Reliable") for e in writers)
+    latched = bool(writers) and all(
+        _has_policy(e.qos, "Durability.TransientLocal") for e in writers
+    )
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def _has_policy(qos: Any, name: str) -> bool:
+    return any(type(policy).__name__ == name for policy in qos or [])

@@ -53,6 +53,7 @@ class Message:
     _defaults: tuple[Callable[[], Any], ...] = ()
     _coercers: dict[str, Callable[[Any], Any]] = {}
     _ros_types: dict[str, str] = {}
+    _nested: dict[str, type[Message]] = {}  # field -> class of the message(s) it holds
 
     def __init__(self, *values: Any, **fields: Any) -> None:
         if values:
@@ -93,7 +94,8 @@ class Message:
 
     def __repr__(self) -> str:
         pkg, kind, name = self.__msgtype__.split("/")
-        body = ", ".join(f"{field}={getattr(self, field)!r}" for field in self._fields)
+        body = ", ".join(f"{field}={getattr(self, field)!r}" for field in self._fields
+                         if field != "structure_needs_at_least_one_member")
         return f"{pkg}.{kind}.{name}({body})"
 
     @classmethod
@@ -117,8 +119,13 @@ def make_message_class(
 ) -> type[Message]:
     """Build the class of `typename` from its rosbags constants and field descriptors."""
     names = tuple(name for name, _ in fields)
-    defaults, coercers, ros_types = [], {}, {}
+    defaults, coercers, ros_types, nested = [], {}, {}, {}
     for name, desc in fields:
+        kind, args = desc
+        if kind == Nodetype.NAME:
+            nested[name] = nested_class(args)
+        elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) and args[0][0] == Nodetype.NAME:
+            nested[name] = nested_class(args[0][1])
         where = f"field {name!r} of {typename}"
         default, coerce, ros_type = _field_support(desc, where, nested_class)
         defaults.append(default)
@@ -133,6 +140,7 @@ def make_message_class(
         "_defaults": tuple(defaults),
         "_coercers": coercers,
         "_ros_types": ros_types,
+        "_nested": nested,
     }
     for const_name, _const_type, value in consts:
         namespace[const_name] = value

@@ -279,8 +279,8 @@ class TypeRegistry:
     def _unknown_message(self, full: str) -> str:
         roots = ", ".join(str(r) for r in self.search_roots) or "(none)"
         return (
-            f"unknown type {full!r}: not in rosbags' ROS 2 Jazzy type store, not a standard "
-            f"service, and no interface file for it under {roots}"
+            f"{full!r} is not in rosbags' ROS 2 Jazzy type store, not a standard service, and "
+            f"no interface file defines it under {roots}"
         )
 
     def _register_service(self, full: str, text: str) -> None:
