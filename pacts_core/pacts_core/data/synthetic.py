@@ -39,9 +39,22 @@ def induced_mode(actions: np.ndarray) -> np.ndarray:
     return (actions[:, -1, 0] > 0).astype(int)
 
 
-def coherence(actions: np.ndarray, beliefs: np.ndarray, threshold: float = 0.5) -> float:
-    """Fraction of samples whose final-step beliefs say exactly the predicate their actions induce."""
+def coherent(actions: np.ndarray, beliefs: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """Per sample: do the final-step beliefs say exactly the predicate its actions induce?"""
     mode = induced_mode(actions)
     final = beliefs[:, -1, :] > threshold
     expected = np.stack([mode == 0, mode == 1], axis=1)
-    return float(np.mean(np.all(final == expected, axis=1)))
+    return np.all(final == expected, axis=1)
+
+
+def coherence(actions: np.ndarray, beliefs: np.ndarray, threshold: float = 0.5) -> float:
+    """Fraction of samples whose beliefs agree with their own actions."""
+    return float(np.mean(coherent(actions, beliefs, threshold)))
+
+
+def balanced_coherence(actions: np.ndarray, beliefs: np.ndarray, threshold: float = 0.5) -> float:
+    """Coherence averaged over the two modes, so a belief head that always says one goal scores
+    0.5 however unevenly the action modes are sampled."""
+    mode = induced_mode(actions)
+    ok = coherent(actions, beliefs, threshold)
+    return float(np.mean([ok[mode == m].mean() if np.any(mode == m) else 0.0 for m in (0, 1)]))

@@ -1,0 +1,114 @@
+"""Shapes, losses and configs of the four approaches on both backbones and objectives."""
+
+import itertools
+
+import pytest
+import torch
+
+from pacts_core.models.configs import (
+    APPROACHES,
+    CFMConfig,
+    DDPMConfig,
+    ObservationConfig,
+    PactsConfig,
+    PolicyConfig,
+    TransformerConfig,
+    UnetConfig,
+)
+from pacts_core.models.encoders import ResNet18Encoder
+from pacts_core.models.policies import make_policy
+
+BACKBONES = [UnetConfig(down_dims=(32, 64)), TransformerConfig(n_layer=1, n_emb=32, n_head=2)]
+OBJECTIVES = [DDPMConfig(num_inference_steps=4), CFMConfig(num_inference_steps=4)]
+
+
+def make(approach, backbone, objective, **obs):
+    config = APPROACHES[approach](
+        horizon=8, action_dim=3, predicate_names=("(a)", "(b)"),
+        observation=ObservationConfig(state_dim=5, n_obs_steps=2, state_hidden_dims=(32,), **obs),
+        backbone=backbone, objective=objective)
+    return config, make_policy(config)
+
+
+def batch(b=4):
+    return {"state": torch.randn(b, 2, 5), "action": torch.rand(b, 8, 3) * 2 - 1,
+            "predicates": torch.randint(0, 2, (b, 8, 2)).float()}
+
+
+@pytest.mark.parametrize("approach,backbone,objective",
+                         list(itertools.product(APPROACHES, BACKBONES, OBJECTIVES)))
+def test_every_approach_trains_and_samples_with_the_right_shapes(approach, backbone, objective):
+    torch.manual_seed(0)
+    config, policy = make(approach, backbone, objective)
+    loss, info = policy.compute_loss(batch())
+    assert torch.isfinite(loss) and loss.item() > 0
+    loss.backward()
+    assert all(p.grad is not None for p in policy.parameters() if p.requires_grad)
+    actions, beliefs = policy.sample(batch(3))
+    if config.needs_actions:
+        assert actions.shape == (3, 8, 3)
+    else:
+        assert actions is None
+    if approach == "action_only":
+        assert beliefs is None
+    else:
+        assert beliefs.shape == (3, 8, 2)
+        assert beliefs.min() >= 0.0 and beliefs.max() <= 1.0
+    assert PolicyConfig.from_dict(config.to_dict()) == config
+
+
+def test_image_encoder_crops_at_random_in_training_and_centre_in_eval():
+    encoder = ResNet18Encoder(image_shape=(96, 96), crop_shape=(84, 84), output_dim=16)
+    images = torch.randint(0, 255, (2, 3, 3, 96, 96), dtype=torch.uint8).float()
+    encoder.eval()
+    crops = {tuple(encoder.crop(images).flatten()[:50].tolist()) for _ in range(3)}
+    assert len(crops) == 1  # centre crop is deterministic
+    encoder.train()
+    torch.manual_seed(0)
+    crops = {tuple(encoder.crop(images).flatten()[:50].tolist()) for _ in range(8)}
+    assert len(crops) > 1
+    out = encoder(torch.randint(0, 255, (2, 2, 96, 96, 3), dtype=torch.uint8))
+    assert out.shape == (2, 2, 16)
+
+
+def test_image_policy_trains_on_camera_and_state():
+    config, policy = make("pacts", BACKBONES[0], OBJECTIVES[0], image_shape=(96, 96),
+                          crop_shape=(84, 84), image_feature_dim=16)
+    data = {**batch(2), "images": torch.randint(0, 255, (2, 2, 96, 96, 3), dtype=torch.uint8)}
+    loss, _ = policy.compute_loss(data)
+    loss.backward()
+    with pytest.raises(ValueError, match="built for images"):
+        policy.sample(batch(1))
+
+
+@pytest.mark.parametrize("bad,match", [
+    (dict(backbone=UnetConfig(down_dims=(32, 64, 128)), horizon=6), "divisible"),
+    (dict(horizon=0), "horizon must be > 0"),
+])
+def test_invalid_policy_configs_are_refused(bad, match):
+    with pytest.raises(ValueError, match=match):
+        PactsConfig(**bad)
+
+
+def test_invalid_part_configs_name_the_field():
+    with pytest.raises(ValueError, match="n_groups"):
+        UnetConfig(down_dims=(30,), n_groups=8)
+    with pytest.raises(ValueError, match="n_head"):
+        TransformerConfig(n_emb=30, n_head=4)
+    with pytest.raises(ValueError, match="sampler"):
+        DDPMConfig(sampler="euler")
+    with pytest.raises(ValueError, match="unknown approach"):
+        PolicyConfig.from_dict({"approach": "diffusion"})
+    with pytest.raises(ValueError, match="action_dim is not set"):
+        make_policy(PactsConfig(predicate_names=("(a)",), observation=ObservationConfig(state_dim=2)))
+
+
+def test_sampling_is_deterministic_given_a_generator_and_varies_without():
+    _, policy = make("pacts", BACKBONES[0], OBJECTIVES[0])
+    policy.eval()
+    state = {"state": torch.zeros(2, 2, 5)}
+    one = policy.sample(state, torch.Generator().manual_seed(3))
+    two = policy.sample(state, torch.Generator().manual_seed(3))
+    other = policy.sample(state, torch.Generator().manual_seed(4))
+    assert torch.equal(one[0], two[0]) and torch.equal(one[1], two[1])
+    assert not torch.equal(one[0], other[0])

@@ -1,0 +1,128 @@
+"""Training: windows, normalisers, loss decrease, the `pacts train` CLI on a LeRobot dataset, DDP."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from pacts_core.data.lerobot import LeRobotWriter
+from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.data.windows import EpisodeArrays, WindowDataset
+from pacts_core.inference import load_policy
+from policy_fixtures import bimodal_source, tiny_trainer
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_windows_pad_by_repetition_at_episode_ends():
+    t = np.arange(5, dtype=np.float32)[:, None]
+    episode = EpisodeArrays(state=t, action=t + 100, predicates=(t >= 3).astype(np.float32))
+    identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
+    windows = WindowDataset([episode, episode], n_obs_steps=2, horizon=3,
+                            state_normalizer=identity, action_normalizer=identity)
+    assert len(windows) == 10
+    first = windows[0]
+    assert first["state"][:, 0].tolist() == [0, 0]  # history padded with the first frame
+    assert first["action"][:, 0].tolist() == [100, 101, 102]  # x = a_t .. a_{t+H-1}
+    assert first["predicates"][:, 0].tolist() == [0, 0, 1]  # z = p_{t+1} .. p_{t+H}
+    last = windows[4]
+    assert last["state"][:, 0].tolist() == [3, 4]
+    assert last["action"][:, 0].tolist() == [104, 104, 104]  # padded with the last frame
+    assert windows[5]["state"][:, 0].tolist() == [0, 0]  # second episode does not see the first
+
+
+def test_normalizer_maps_limits_to_unit_range_and_back():
+    values = np.array([[0.0, 5.0, 2.0], [10.0, 5.0, 4.0]], dtype=np.float32)
+    norm = MinMaxNormalizer.fit(values)
+    mapped = norm.normalize(torch.from_numpy(values))
+    assert mapped[:, 0].tolist() == [-1.0, 1.0] and mapped[:, 1].tolist() == [0.0, 0.0]
+    assert torch.allclose(norm.unnormalize(mapped), torch.from_numpy(values))
+
+
+def test_episode_refuses_nan_and_mismatched_lengths():
+    with pytest.raises(ValueError, match="NaN"):
+        EpisodeArrays(state=np.full((3, 2), np.nan), action=np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="action has 2 frames, state has 3"):
+        EpisodeArrays(state=np.zeros((3, 2)), action=np.zeros((2, 2)))
+
+
+@pytest.mark.parametrize("approach", ["pacts", "action_only", "predicate_only", "multitask"])
+def test_loss_decreases(tmp_path, approach):
+    trainer = tiny_trainer(tmp_path, source=bimodal_source(40), approach=approach, steps=120)
+    history = trainer.fit()
+    early = np.mean([h["loss"] for h in history[:15]])
+    late = np.mean([h["loss"] for h in history[-15:]])
+    assert late < 0.6 * early, (early, late)  # a broken gradient path leaves the loss flat
+
+
+def write_bimodal_dataset(root: Path, episodes: int = 30) -> Path:
+    source = bimodal_source(episodes)
+    features = {
+        "observation.state": {"dtype": "float32", "shape": [2], "names": source.state_names},
+        "action": {"dtype": "float32", "shape": [2], "names": source.action_names},
+        "observation.predicates": {"dtype": "float32", "shape": [2],
+                                   "names": source.predicate_names},
+    }
+    with LeRobotWriter(root, fps=10, robot_type="synthetic", features=features) as writer:
+        for episode in source.episodes:
+            writer.add_frames({"observation.state": episode.state, "action": episode.action,
+                               "observation.predicates": episode.predicates}, task="reach")
+            writer.save_episode()
+    return root
+
+
+def test_pacts_train_cli_on_a_lerobot_dataset_then_resume(tmp_path):
+    dataset = write_bimodal_dataset(tmp_path / "data")
+    config = tmp_path / "run.yaml"
+    config.write_text(
+        f"dataset: {dataset}\noutput: {tmp_path / 'run'}\napproach: pacts\n"
+        "policy:\n  horizon: 16\n  backbone: {kind: transformer, n_layer: 1, n_emb: 32}\n"
+        "  objective: {kind: cfm, num_inference_steps: 4}\n"
+        "train: {steps: 6, batch_size: 16, checkpoint_every: 3}\n")
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "pacts_core.cli", "train", "--config", str(config)]
+    subprocess.run(cmd, check=True, env=env, capture_output=True)
+    subprocess.run(cmd + ["--set", "train.steps=9", "--resume"], check=True, env=env,
+                   capture_output=True)
+    saved = json.loads((tmp_path / "run" / "last" / "config.json").read_text())
+    assert saved["step"] == 9 and saved["skill"] == "reach"
+    assert saved["policy"]["backbone"]["kind"] == "transformer"
+    policy = load_policy(tmp_path / "run" / "last")
+    actions, beliefs = policy.sample(np.zeros((2, 2), np.float32), seed=0)
+    assert actions.shape == (16, 2) and beliefs.shape == (16, 2)
+    assert policy.predicate_names == ["(at left)", "(at right)"]
+
+
+def test_train_cli_names_bad_config_keys(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "pacts_core.cli", "train", "--set", "dataset=x", "output=y",
+         "learning_rate=1"], capture_output=True, text=True)
+    assert result.returncode != 0 and "learning_rate" in result.stderr
+
+
+def test_ddp_on_two_gloo_processes_keeps_replicas_identical(tmp_path):
+    script = tmp_path / "ddp_worker.py"
+    script.write_text(
+        "import os, sys, torch\n"
+        f"sys.path.insert(0, {str(REPO / 'tests')!r})\n"
+        "from policy_fixtures import tiny_trainer\n"
+        "trainer = tiny_trainer(sys.argv[1], steps=6, batch_size=16)\n"
+        "history = trainer.fit()\n"
+        "flat = torch.cat([p.detach().flatten() for p in trainer.policy.parameters()])\n"
+        "torch.save(flat, os.path.join(sys.argv[1], f'rank{trainer.rank}.pt'))\n"
+        "print('world', trainer.world_size)\n")
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(
+        [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
+         str(script), str(tmp_path)], env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "world 2" in result.stdout
+    rank0 = torch.load(tmp_path / "rank0.pt", weights_only=True)
+    rank1 = torch.load(tmp_path / "rank1.pt", weights_only=True)
+    assert torch.equal(rank0, rank1)  # gradients were all-reduced every step
+    assert (tmp_path / "last" / "model.safetensors").is_file()  # rank 0 wrote the checkpoint
