@@ -5,6 +5,7 @@
 - /echo_in/<Name> -> /echo_out/<Name> for every type of ECHO_TYPES (decoded, re-encoded)
 - srv /peer/trigger (std_srvs/srv/Trigger): counts calls
 - srv /peer/echo (pacts_interfaces/srv/Perturb): answers message=kind, after `delay_s`
+- srv /peer/set_goal (SetGoal), /peer/set_flag (std_srvs/srv/SetBool)
 - pub /peer/status (PlanStatus, latched) once at start
 - sub /action (ActionChunk): validate_message; publishes the verdict on /peer/verdicts
 - parameters: env, seed, threshold, names (+ whatever the files/overrides declare)
@@ -47,6 +48,9 @@ class Peer(Node):
             self.create_subscription(cls, f"/echo_in/{short}", publisher.publish, 10)
         self.create_service(msg_type("std_srvs/srv/Trigger"), "/peer/trigger", self.on_trigger)
         self.create_service(msg_type("pacts_interfaces/srv/Perturb"), "/peer/echo", self.on_echo)
+        self.create_service(msg_type("pacts_interfaces/srv/SetGoal"), "/peer/set_goal",
+                            self.on_set_goal)
+        self.create_service(msg_type("std_srvs/srv/SetBool"), "/peer/set_flag", self.on_set_flag)
         status_cls = msg_type("pacts_interfaces/msg/PlanStatus")
         self.status = self.create_publisher(status_cls, "/peer/status", qos_profile_latched)
         self.status.publish(status_cls(goal="(packed red)", state=status_cls.EXECUTING,
@@ -68,6 +72,17 @@ class Peer(Node):
             time.sleep(delay)
         response.success = True
         response.message = request.kind
+        return response
+
+    def on_set_goal(self, request, response):
+        response.accepted = request.goal.startswith("(")
+        response.message = "ok" if response.accepted else f"not a PDDL formula: {request.goal}"
+        response.plan = [request.goal, "done"] if response.accepted else []
+        return response
+
+    def on_set_flag(self, request, response):
+        response.success = bool(request.data)
+        response.message = f"flag={request.data}"
         return response
 
     def on_action(self, chunk):

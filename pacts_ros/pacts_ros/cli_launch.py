@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from .cli_common import CliError
-from .launch import LaunchError, LaunchFile, Supervisor, default_log_dir, find_launch_file
+from .launcher import LaunchError, LaunchFile, Supervisor, default_log_dir, find_launch_file
 
 
 def register(verbs: Any) -> None:

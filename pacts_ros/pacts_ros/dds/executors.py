@@ -126,7 +126,10 @@ class Executor:
             self.spin_once()
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        work = self._next_work(timeout_sec)
+        try:
+            work = self._next_work(timeout_sec)
+        except ShutdownException:
+            return  # as rclpy: shutting the executor down just ends spinning
         if work is not None:
             self._execute(work)
 
@@ -279,7 +282,10 @@ class MultiThreadedExecutor(Executor):
         with self._lock:
             dispatchable = bool(self._ready) and self._dispatch()
         if not dispatchable:
-            self._collect(timeout_sec)
+            try:
+                self._collect(timeout_sec)
+            except ShutdownException:
+                return
             with self._lock:
                 self._dispatch()
         self._raise_worker_error()

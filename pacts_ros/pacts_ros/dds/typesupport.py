@@ -16,6 +16,7 @@ from typing import Any
 
 from cyclonedds.idl import IdlStruct
 from rosbags.interfaces import Nodetype
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.base import normalize_fieldname
 from rosbags.typesys.store import Typestore
@@ -140,7 +141,7 @@ class Codec:
         decode = self._de_le if data[1] else self._de_be
         try:
             message, end = decode(body, 0, self.cls, self._store)
-        except (struct.error, UnicodeDecodeError, ValueError, IndexError) as exc:
+        except (SerdeError, struct.error, UnicodeDecodeError, ValueError, IndexError) as exc:
             raise DeserializationError(f"could not decode {self.typename}: {exc}") from exc
         if end + 3 < len(body):  # writers pad the payload to a multiple of 4
             raise DeserializationError(

@@ -1,0 +1,130 @@
+"""Helpers for the pacts_ros.dds tests: a domain of their own, peer processes, sample messages."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TESTS = Path(__file__).resolve().parent
+PEER_SCRIPT = TESTS / "dds_peer.py"
+
+
+def use_test_domain() -> int:
+    """A DDS domain per test process so that parallel runs never see each other."""
+    if "PACTS_TEST_DOMAIN" not in os.environ:
+        worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0").lstrip("gw") or "0"
+        os.environ["PACTS_TEST_DOMAIN"] = str(1 + (os.getpid() * 7 + int(worker)) % 230)
+    os.environ["ROS_DOMAIN_ID"] = os.environ["PACTS_TEST_DOMAIN"]
+    os.environ.pop("CYCLONEDDS_URI", None)
+    return int(os.environ["ROS_DOMAIN_ID"])
+
+
+class Process:
+    """A child process whose stdout/stderr lines are collected as they arrive."""
+
+    def __init__(self, cmd: list[str], env: dict[str, str] | None = None) -> None:
+        self.cmd = cmd
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, env={**os.environ, **(env or {})})
+        self.stdout: list[str] = []
+        self.stderr: list[str] = []
+        for stream, sink in ((self.proc.stdout, self.stdout), (self.proc.stderr, self.stderr)):
+            threading.Thread(target=_drain, args=(stream, sink), daemon=True).start()
+
+    def wait_for_line(self, text: str, timeout: float = 30.0, stream: str = "stdout") -> str:
+        sink = self.stdout if stream == "stdout" else self.stderr
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for line in list(sink):
+                if text in line:
+                    return line
+            if self.proc.poll() is not None and not any(text in line for line in sink):
+                time.sleep(0.2)  # let the drain threads finish
+                if not any(text in line for line in sink):
+                    break
+            time.sleep(0.05)
+        raise AssertionError(f"no line with {text!r} from {self.cmd}; stdout={self.stdout} "
+                             f"stderr={self.stderr}")
+
+    def interrupt(self, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+
+
+def _drain(stream: Any, sink: list[str]) -> None:
+    for line in stream:
+        sink.append(line.rstrip("\n"))
+
+
+def start_peer(*ros_args: str) -> Process:
+    peer = Process([sys.executable, str(PEER_SCRIPT), "--ros-args", *ros_args])
+    peer.wait_for_line("PEER READY", timeout=60.0)
+    return peer
+
+
+def cli(*args: str, timeout: float = 60.0, env: dict[str, str] | None = None
+        ) -> subprocess.CompletedProcess[str]:
+    """`pacts-ros ...` in a process of its own (-P: never import the source tree by accident)."""
+    return subprocess.run([sys.executable, "-P", "-m", "pacts_ros.cli", *args],
+                          capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **(env or {})})
+
+
+def wait_until(predicate: Callable[[], bool], timeout: float = 10.0, period: float = 0.02) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(period)
+    return predicate()
+
+
+def sample_messages(msg_type: Callable[[str], Any]) -> dict[str, Any]:
+    """One filled-in message of every type the tests exchange (fixed seed)."""
+    rng = np.random.default_rng(7)
+    Header = msg_type("std_msgs/msg/Header")
+    Time = msg_type("builtin_interfaces/msg/Time")
+    header = Header(stamp=Time(sec=1_700_000_000, nanosec=123_456_789), frame_id="world")
+    KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
+    Status = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
+    PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
+    return {
+        "pacts_interfaces/msg/Observation": msg_type("pacts_interfaces/msg/Observation")(
+            header=header, state=rng.standard_normal(20).astype(np.float32),
+            state_names=[f"s{i}" for i in range(20)]),
+        "pacts_interfaces/msg/ActionChunk": msg_type("pacts_interfaces/msg/ActionChunk")(
+            header=header, skill="pack_red", horizon=16, action_dim=4,
+            actions=rng.uniform(-1, 1, 64).tolist(), execute_steps=8),
+        "pacts_interfaces/msg/PredicateState": msg_type("pacts_interfaces/msg/PredicateState")(
+            header=header, names=["(packed red)", "(gripper_empty)"], values=[True, False]),
+        "pacts_interfaces/msg/PredicateBeliefs": msg_type(
+            "pacts_interfaces/msg/PredicateBeliefs")(
+            header=header, skill="pack_red", names=["(packed red)", "(holding red)"], horizon=3,
+            beliefs=rng.uniform(0, 1, 6).astype(np.float32), next_state=[False, True]),
+        "pacts_interfaces/msg/PlanStatus": PlanStatus(
+            header=header, goal="(and (packed red) (packed blue))", state=PlanStatus.EXECUTING,
+            plan=["pack_red", "pack_blue"], step=1, active_skill="pack_blue", replans=2,
+            message="executing"),
+        "std_msgs/msg/String": msg_type("std_msgs/msg/String")(data="héllo wire"),
+        "sensor_msgs/msg/Image": msg_type("sensor_msgs/msg/Image")(
+            header=header, height=8, width=6, encoding="rgb8", is_bigendian=0, step=18,
+            data=rng.integers(0, 256, 8 * 18, dtype=np.uint8)),
+        "diagnostic_msgs/msg/DiagnosticArray": msg_type("diagnostic_msgs/msg/DiagnosticArray")(
+            header=header, status=[Status(level=Status.WARN, name="pack_red", message="slow",
+                                          hardware_id="cpu",
+                                          values=[KeyValue(key="latency_ms", value="31.5")])]),
+    }
