@@ -128,3 +128,62 @@ def sample_messages(msg_type: Callable[[str], Any]) -> dict[str, Any]:
                                           hardware_id="cpu",
                                           values=[KeyValue(key="latency_ms", value="31.5")])]),
     }
+
+
+FAKE_PACKAGE = "pacts_fake_nodes"
+_FAKE_NODES = '''"""Console scripts of a throw-away distribution used by the run/launch tests."""
+import signal
+import sys
+import time
+
+
+def hello():
+    print("hello " + " ".join(sys.argv[1:]), flush=True)
+    return 0
+
+
+def talker():
+    from pacts_ros.backend import ExternalShutdownException, Node, rclpy
+    from pacts_ros.interfaces import msg_type
+
+    rclpy.init(args=sys.argv)
+    node = Node("talker")
+    greeting = node.declare_parameter("greeting", "hi").value
+    print(f"node {node.get_fully_qualified_name()} greeting={greeting}", flush=True)
+    String = msg_type("std_msgs/msg/String")
+    publisher = node.create_publisher(String, "chatter", 10)
+    node.create_timer(0.05, lambda: publisher.publish(String(data=greeting)))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print("talker stopped cleanly", flush=True)
+
+
+def crasher():
+    print("about to fail", flush=True)
+    sys.exit(3)
+
+
+def stubborn():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    print("stubborn up", flush=True)
+    time.sleep(60)
+'''
+
+
+def make_fake_package(root: Path) -> dict[str, str]:
+    """Install-free distribution `pacts_fake_nodes` (entry points found by importlib.metadata);
+    returns the environment that puts it on the path."""
+    (root / f"{FAKE_PACKAGE}.py").write_text(_FAKE_NODES)
+    dist = root / f"{FAKE_PACKAGE}-0.1.dist-info"
+    dist.mkdir(exist_ok=True)
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {FAKE_PACKAGE}\nVersion: 0.1\n")
+    scripts = ("hello", "talker", "crasher", "stubborn")
+    (dist / "entry_points.txt").write_text(
+        "[console_scripts]\n" + "".join(f"{s} = {FAKE_PACKAGE}:{s}\n" for s in scripts))
+    return {"PYTHONPATH": os.pathsep.join(p for p in (str(root), os.environ.get("PYTHONPATH"))
+                                          if p)}

@@ -59,8 +59,10 @@ def package_share(package: str) -> Path:
                   for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     candidates.append(Path(sys.prefix) / "share" / package)
     spec = importlib.util.find_spec(package) if _is_identifier(package) else None
-    if spec is not None and spec.origin:
-        candidates.append(Path(spec.origin).resolve().parents[1])
+    for location in (spec.submodule_search_locations or []) if spec is not None else []:
+        # ament_python layout: <share>/package.xml next to (or, namespace-imported, at)
+        # the module directory.
+        candidates += [Path(location).resolve().parent, Path(location).resolve()]
     for candidate in candidates:
         if (candidate / "package.xml").is_file() or (candidate / "launch").is_dir():
             return candidate

@@ -1,0 +1,149 @@
+"""ROS 2 YAML launch files: what they turn into, and a supervised run across real processes."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import textwrap
+import threading
+
+import pytest
+import yaml
+from dds_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
+from pacts_ros.dds.context import Context
+from pacts_ros.dds.executors import SingleThreadedExecutor
+from pacts_ros.dds.node import Node
+from pacts_ros.interfaces import msg_type
+from pacts_ros.launcher import LaunchError, LaunchFile, package_share
+
+from pacts_ros import cli
+
+
+def write(path, text):
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_launch_file_becomes_ros_args(tmp_path, monkeypatch):
+    monkeypatch.setenv("PACTS_TEST_ROBOT", "sim")
+    params = write(tmp_path / "skills.yaml", "/**:\n  ros__parameters:\n    threshold: 0.6\n")
+    write(tmp_path / "inner.yaml", """
+        launch:
+        - arg: {name: inner_name, default: inner}
+        - executable: {cmd: "echo $(var inner_name) $(var env)", name: echo}
+    """)
+    main = write(tmp_path / "main.yaml", f"""
+        launch:
+        - arg: {{name: env, default: cube_packing}}
+        - arg: {{name: skill}}
+        - let: {{name: node_name, value: "$(var skill)"}}
+        - node:
+            pkg: pacts_ros
+            exec: skill_node
+            name: $(var node_name)
+            namespace: skills
+            param:
+            - {{name: skill, value: $(var skill)}}
+            - {{name: steps, value: "$(var steps_default)"}}
+            - {{from: {params}}}
+            - {{name: robot, value: $(env PACTS_TEST_ROBOT)}}
+            remap:
+            - {{from: /observation, to: /sim/observation}}
+        - node: {{pkg: sim_bridge, exec: sim_bridge_node, if: "false"}}
+        - include:
+            file: $(dirname)/inner.yaml
+            arg:
+            - {{name: inner_name, value: included}}
+    """)
+    processes = LaunchFile(main, {"skill": "pack_red", "steps_default": "10"},
+                           param_dir=tmp_path).parse()
+    assert [p.label for p in processes] == ["pack_red-1", "echo-2"]
+    command = processes[0].cmd
+    assert command[:6] == [sys.executable, "-P", "-m", "pacts_ros.cli", "run", "pacts_ros"]
+    ros_args = command[command.index("--ros-args") + 1:]
+    assert ros_args[:4] == ["-r", "__node:=pack_red", "-r", "__ns:=/skills"]
+    files = [ros_args[i + 1] for i, a in enumerate(ros_args) if a == "--params-file"]
+    assert files[1] == str(params)
+    assert yaml.safe_load(open(files[0])) == {"/**": {"ros__parameters": {"skill": "pack_red",
+                                                                          "steps": 10}}}
+    assert yaml.safe_load(open(files[2]))["/**"]["ros__parameters"] == {"robot": "sim"}
+    assert ros_args[-2:] == ["-r", "/observation:=/sim/observation"]
+    assert processes[1].cmd == ["echo", "included", "cube_packing"]
+
+
+@pytest.mark.parametrize("body, problem", [
+    ("- arg: {name: skill}\n- node: {pkg: a, exec: b, name: $(var skill)}",
+     "launch argument 'skill' has no default"),
+    ("- node: {pkg: a, exec: b, name: $(var nope)}", "launch argument 'nope' is not set"),
+    ("- timer: {period: 1}", "unsupported launch action 'timer'"),
+    ("- node: {pkg: a, exec: b, name: $(eval 1+1)}", "unsupported substitution $(eval 1+1)"),
+    ("- node: {exec: b}", "'node' needs 'pkg'"),
+    ("- node: {pkg: a, exec: b, output: printer}", "output must be screen, log or both"),
+])
+def test_bad_launch_files_are_explained(tmp_path, body, problem):
+    path = write(tmp_path / "bad.yaml", "launch:\n" + body + "\n")
+    with pytest.raises(LaunchError, match=problem.replace("(", r"\(").replace(")", r"\)")
+                       .replace("$", r"\$").replace("+", r"\+")):
+        LaunchFile(path, {}).parse()
+
+
+def test_packages_and_print_mode(tmp_path, capsys):
+    assert (package_share("pacts_ros") / "package.xml").is_file()  # the editable source tree
+    path = write(tmp_path / "one.yaml", "launch:\n- node: {pkg: pacts_ros, exec: planner_node}\n")
+    assert cli.main(["launch", str(path), "--print"]) == 0
+    assert "planner_node-1:" in capsys.readouterr().out
+    assert cli.main(["launch", "pacts_ros", "missing.yaml"]) == 1
+    assert "has no launch file 'missing.yaml'" in capsys.readouterr().err
+
+
+def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path):
+    use_test_domain()
+    env = make_fake_package(tmp_path)
+    path = write(tmp_path / "demo.yaml", f"""
+        launch:
+        - arg: {{name: greeting, default: hello}}
+        - node:
+            pkg: {FAKE_PACKAGE}
+            exec: talker
+            name: speaker
+            namespace: demo
+            param: [{{name: greeting, value: $(var greeting)}}]
+            remap: [{{from: chatter, to: /greetings}}]
+        - node: {{pkg: {FAKE_PACKAGE}, exec: crasher}}
+        - node: {{pkg: {FAKE_PACKAGE}, exec: stubborn}}
+    """)
+    context = Context()
+    context.init([])
+    listener = Node("launch_listener", context=context, start_parameter_services=False)
+    heard = []
+    listener.create_subscription(msg_type("std_msgs/msg/String"), "/greetings",
+                                 lambda m: heard.append(m.data), 10)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(listener)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    launch = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(path),
+                      "greeting:=bonjour", "--sigterm-timeout", "1"], env=env)
+    try:
+        launch.wait_for_line("[speaker-1] node /demo/speaker greeting=bonjour", timeout=60)
+        launch.wait_for_line("[ERROR] [crasher-2]: process has died", timeout=30)
+        launch.wait_for_line("[stubborn-3] stubborn up", timeout=30)
+        assert wait_until(lambda: heard, 15)  # remapped topic, parameter from the launch arg
+        assert heard[0] == "bonjour"
+        launch.proc.send_signal(signal.SIGINT)
+        code = launch.proc.wait(30)
+    finally:
+        if launch.proc.poll() is None:
+            launch.proc.kill()
+        executor.shutdown()
+        spinner.join(5.0)
+        context.try_shutdown()
+    output = "\n".join(launch.stdout)
+    assert code == 1  # the crash is a failure of the launch
+    assert "exit code 3" in output and "[crasher-2] about to fail" in output
+    assert "[speaker-1] talker stopped cleanly" in output
+    assert "[INFO] [speaker-1]: process has finished cleanly" in output
+    assert "failed to terminate 1 seconds after receiving the last signal, escalating to " \
+           "SIGTERM" in output
+    assert "[WARNING] [stubborn-3]: process exited with code -15 after being asked to stop" \
+        in output
