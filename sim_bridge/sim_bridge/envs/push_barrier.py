@@ -101,7 +101,7 @@ class PushBarrierEnv(gym.Env):
         self._place_agent()
         if barrier_open:
             self.world.open_barrier()
-        return self._observation(), self._info(self.predicates())
+        return self._observation(), self._info(self.coverages())
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float32)
@@ -111,28 +111,32 @@ class PushBarrierEnv(gym.Env):
             raise ValueError(f"action must be finite, got {action}")
         action = np.clip(action, self.action_space.low, self.action_space.high)
         self.world.step(action)
-        predicates = self.predicates()
-        info = self._info(predicates)
-        return self._observation(), self.reward(), info["success"], False, info
+        coverage = self.coverages()
+        info = self._info(coverage)
+        return self._observation(), self.reward(coverage), info["success"], False, info
 
     def render(self) -> np.ndarray:
         return render_world(self.world, self.render_size)
 
     # ---- oracle and reward ---------------------------------------------------------------
 
-    def predicates(self) -> np.ndarray:
+    def predicates(self, coverage: dict[str, float] | None = None) -> np.ndarray:
+        """The oracle, in predicate_names order; `coverage` saves recomputing coverages()."""
         w = self.world
+        coverage = self.coverages() if coverage is None else coverage
         through = [w.through(b) for b in BLOCK_NAMES]
-        aligned = [w.coverage(b) >= self.layout.success_coverage for b in BLOCK_NAMES]
+        aligned = [coverage[b] >= self.layout.success_coverage for b in BLOCK_NAMES]
         return np.array([w.barrier_open] + through + aligned, dtype=bool)
 
     def coverages(self) -> dict[str, float]:
+        """Fraction of each block's goal polygon that the block covers."""
         return {b: self.world.coverage(b) for b in BLOCK_NAMES}
 
-    def reward(self) -> float:
+    def reward(self, coverage: dict[str, float] | None = None) -> float:
         """Mean over blocks of min(coverage / threshold, 1): 1.0 iff both blocks are aligned."""
+        coverage = self.coverages() if coverage is None else coverage
         thr = self.layout.success_coverage
-        return float(np.mean([min(c / thr, 1.0) for c in self.coverages().values()]))
+        return float(np.mean([min(c / thr, 1.0) for c in coverage.values()]))
 
     # ---- perturbations -------------------------------------------------------------------
 
@@ -173,7 +177,8 @@ class PushBarrierEnv(gym.Env):
                 self.world.set_block_pose(name, new)
                 return (
                     True,
-                    f"nudged {name} by ({new[0] - pose[0]:+.0f}, {new[1] - pose[1]:+.0f}) px, {turn:+.2f} rad",
+                    f"nudged {name} by ({new[0] - pose[0]:+.0f}, {new[1] - pose[1]:+.0f}) px"
+                    f" and {turn:+.2f} rad",
                 )
         return False, f"no free pose to nudge {name!r} into"
 
@@ -207,7 +212,7 @@ class PushBarrierEnv(gym.Env):
         return bool(barrier_open), blocks["aligned"], blocks["through"]
 
     def _static_obstacles(self) -> shapely.Geometry:
-        """Everything a block may not overlap when placed: border walls and the barrier with its gate."""
+        """What a placed block may not overlap: the border walls and the barrier with its gate."""
         lay = self.layout
         inner = lay.wall_inset + 3.0  # wall segments are 2 px thick
         outside = shapely.box(-lay.size, -lay.size, 2 * lay.size, 2 * lay.size).difference(
@@ -279,9 +284,9 @@ class PushBarrierEnv(gym.Env):
             return state
         return {"state": state, "pixels": render_world(self.world, self.camera_size)}
 
-    def _info(self, predicates: np.ndarray) -> dict:
+    def _info(self, coverage: dict[str, float]) -> dict:
         n = len(BLOCK_NAMES)
-        coverage = self.coverages()
+        predicates = self.predicates(coverage)
         return {
             "predicates": predicates,
             "success": bool(predicates[1 + n :].all()),

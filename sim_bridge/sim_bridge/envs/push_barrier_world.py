@@ -62,7 +62,8 @@ class PushBarrierWorld:
             shape = self.shapes[name]
             piece_mass = [layout.block_mass * _area(p) / shape.area for p in shape.pieces]
             moment = sum(
-                pymunk.moment_for_poly(m, p.tolist()) for m, p in zip(piece_mass, shape.pieces)
+                pymunk.moment_for_poly(m, p.tolist())
+                for m, p in zip(piece_mass, shape.pieces, strict=True)
             )
             body = pymunk.Body(layout.block_mass, moment)
             polys = [pymunk.Poly(body, p.tolist()) for p in shape.pieces]
@@ -145,15 +146,18 @@ class PushBarrierWorld:
     def step(self, target) -> None:
         """One control step: `substeps` physics steps of the PD-driven agent toward `target`."""
         lay = self.layout
+        kp, kv, dt = lay.k_p, lay.k_v, lay.dt
         tx, ty = float(target[0]), float(target[1])
+        agent, space = self.agent, self.space
+        # Plain property access: pymunk's guarded setattr costs as much as a physics step.
+        vx, vy = _get_velocity(agent)
         for _ in range(lay.substeps):
-            px, py = self.agent.position
-            vx, vy = self.agent.velocity
-            vx += (lay.k_p * (tx - px) - lay.k_v * vx) * lay.dt
-            vy += (lay.k_p * (ty - py) - lay.k_v * vy) * lay.dt
-            self.agent.velocity = (vx, vy)
-            self.space.step(lay.dt)
-            if not self._open and self.button_touched():
+            px, py = _get_position(agent)
+            vx += (kp * (tx - px) - kv * vx) * dt
+            vy += (kp * (ty - py) - kv * vy) * dt
+            _set_velocity(agent, (vx, vy))  # a kinematic body keeps exactly this velocity
+            space.step(dt)
+            if not self._open and self._touches_button(*_get_position(agent)):
                 self.open_barrier()
 
     # ---- geometry (the oracle's building blocks) -----------------------------------------
@@ -178,11 +182,18 @@ class PushBarrierWorld:
         return bool(self.block_polygon(name).intersects(self.gap_polygon))
 
     def button_touched(self) -> bool:
-        px, py = self.agent.position
+        return self._touches_button(*self.agent.position)
+
+    def _touches_button(self, px: float, py: float) -> bool:
         x0, y0, x1, y1 = self.button_box
         dx = max(x0 - px, 0.0, px - x1)
         dy = max(y0 - py, 0.0, py - y1)
         return dx * dx + dy * dy <= self.layout.agent_radius**2
+
+
+_get_position = pymunk.Body.position.fget
+_get_velocity = pymunk.Body.velocity.fget
+_set_velocity = pymunk.Body.velocity.fset
 
 
 def _area(vertices: np.ndarray) -> float:

@@ -16,7 +16,7 @@ import numpy as np
 from pacts_core.data.lerobot import LeRobotWriter
 from tqdm import tqdm
 
-from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout
+from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.push_barrier_paths import shortest_path, targets_along
 from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
 
@@ -30,15 +30,11 @@ MAX_ATTEMPTS_PER_EPISODE = (
 
 @dataclass(frozen=True)
 class PushBarrierExpertConfig:
-    finish_coverage: float = (
-        0.96  # a block is left once this aligned (0.95 counts), a margin for noise
-    )
+    finish_coverage: float = 0.96  # leave a block this well aligned (0.95 counts): a margin
     gap_clearance: float = 10.0  # px between a block and the barrier at the gap waypoints
-    gap_edge_margin: float = 20.0  # px kept between a block and the gap's edge at the gap waypoints
-    pre_gap_tolerance: float = (
-        10.0  # px keypoint error at which the pose before the gap counts as reached
-    )
-    patience: int = 6  # pushes without gain before an aligned block (>= 0.95) is accepted as is
+    gap_edge_margin: float = 20.0  # px kept between a block and the gap's edges there
+    pre_gap_tolerance: float = 10.0  # px of keypoint error at which the pre-gap pose is reached
+    patience: int = 6  # pushes without gain before an aligned (>= 0.95) block is accepted
     planner: PushPlannerConfig = field(default_factory=PushPlannerConfig)
 
     def __post_init__(self):
@@ -51,7 +47,7 @@ class PushBarrierExpertConfig:
 
 
 class PushBarrierExpert:
-    """Opens the barrier, then aligns the blocks one after another; `skill` names the current one."""
+    """Opens the barrier, then aligns the blocks one by one; `skill` names the current one."""
 
     def __init__(self, *, seed: int | None = None, config: PushBarrierExpertConfig | None = None):
         self.config = config or PushBarrierExpertConfig()

@@ -12,7 +12,7 @@ TOUCH_TOLERANCE = 0.5  # px: paths may run along an obstacle's boundary, not int
 def exit_distance(
     polygon: shapely.Polygon, origin: np.ndarray, direction: np.ndarray, reach: float = 1024.0
 ) -> float:
-    """How far a ray from `origin` along unit `direction` runs before it leaves `polygon` (0 if outside)."""
+    """How far a ray from `origin` along unit `direction` runs inside `polygon` (0 if outside)."""
     if not polygon.contains(shapely.Point(origin)):
         return 0.0
     ray = shapely.LineString([origin, origin + direction * reach])
@@ -51,7 +51,7 @@ def shortest_path(
     i, j = i[~blocked], j[~blocked]
     lengths = np.linalg.norm(nodes[i] - nodes[j], axis=1)
     neighbours: list[list[tuple[float, int]]] = [[] for _ in nodes]
-    for a, b, w in zip(i, j, lengths):
+    for a, b, w in zip(i, j, lengths, strict=True):
         neighbours[a].append((w, b))
         neighbours[b].append((w, a))
     route = _dijkstra(neighbours, source=0, target=1)
@@ -88,6 +88,12 @@ def targets_along(points: list[np.ndarray], speed: float) -> list[np.ndarray]:
     if speed <= 0:
         raise ValueError(f"speed must be positive, got {speed}")
     pts = np.asarray(points, dtype=float)
+    if len(pts) == 2:  # a straight stretch, the common case
+        total = float(np.hypot(*(pts[1] - pts[0])))
+        if total < 1e-9:
+            return []
+        count = int(np.ceil(total / speed))
+        return list(pts[0] + (pts[1] - pts[0]) * (np.arange(1, count + 1) / count)[:, None])
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     keep = np.concatenate([[True], seg > 1e-9])  # np.interp needs strictly increasing arc length
     pts, seg = pts[keep], seg[seg > 1e-9]
@@ -97,6 +103,33 @@ def targets_along(points: list[np.ndarray], speed: float) -> list[np.ndarray]:
     count = int(np.ceil(total / speed))
     along = np.concatenate([[0.0], np.cumsum(seg)])
     wanted = total * np.arange(1, count + 1) / count
+    xs = np.interp(wanted, along, pts[:, 0])
+    ys = np.interp(wanted, along, pts[:, 1])
+    return list(np.stack([xs, ys], axis=1))
+
+
+def ramped_targets_along(
+    points: list[np.ndarray], speed: float, accel: float, start_speed: float, end_speed: float
+) -> list[np.ndarray]:
+    """Targets along the polyline whose spacing (the commanded speed, px per step) changes by
+    at most `accel` per step: from `start_speed`, at most `speed`, braking to `end_speed`."""
+    if speed <= 0 or accel <= 0:
+        raise ValueError(f"speed and accel must be positive, got {speed}, {accel}")
+    pts = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-9])
+    pts, seg = pts[keep], seg[seg > 1e-9]
+    total = float(seg.sum())
+    if total < 1e-9:
+        return []
+    along = np.concatenate([[0.0], np.cumsum(seg)])
+    wanted, s, v = [], 0.0, start_speed
+    slowest = min(accel, speed)  # never stall short of the end
+    while total - s > 1e-9:
+        brake = np.sqrt(end_speed**2 + 2.0 * accel * (total - s))
+        v = max(min(speed, v + accel, brake), slowest)
+        s = min(total, s + v)
+        wanted.append(s)
     xs = np.interp(wanted, along, pts[:, 0])
     ys = np.interp(wanted, along, pts[:, 1])
     return list(np.stack([xs, ys], axis=1))

@@ -14,8 +14,12 @@ import shapely
 
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout
 from sim_bridge.envs.push_barrier_world import PushBarrierWorld, WorldState
-from sim_bridge.experts.push_barrier_paths import exit_distance, shortest_path, targets_along
-
+from sim_bridge.experts.push_barrier_paths import (
+    exit_distance,
+    ramped_targets_along,
+    shortest_path,
+    targets_along,
+)
 
 LAG_STEPS = 3  # control steps the PD agent needs to all but reach a target it was trailing
 
@@ -23,6 +27,7 @@ LAG_STEPS = 3  # control steps the PD agent needs to all but reach a target it w
 @dataclass(frozen=True)
 class PushPlannerConfig:
     candidates: int = 24  # pushes scored from rest per decision
+    scout_substeps: int = 5  # physics substeps per control step when ranking candidates
     finalists: int = 3  # of which this many are re-simulated with their approach
     rounds: int = 3  # candidate rounds drawn at most while none is predicted to help
     min_gain: float = 0.02  # px of keypoint error a push must be predicted to remove
@@ -30,20 +35,22 @@ class PushPlannerConfig:
     fine_speed: float = 1.0  # px per control step of the slowest (shortest) pushes
     approach_speed: float = 12.0  # px per control step on the last stretch to the contact
     travel_speed: float = 20.0  # px per control step in free space: the agent's speed bound
+    accel: float = 6.0  # px per control step, per step: how fast the commanded speed may change
     standoff: float = 4.0  # px between agent and block before a push starts
     obstacle_margin: float = 6.0  # px of clearance kept round blocks while travelling
     max_turn: float = 0.5  # rad between push direction and the inward normal
     max_length: float = 100.0  # px of the longest push
     min_length: float = 1.0  # px of the longest push once the block is almost aligned
-    hold_steps: int = (
-        2  # control steps the target rests at the end of a push (the agent catches up)
-    )
+    hold_steps: int = 2  # control steps the target rests after a push (the agent catches up)
     disturb_weight: float = 3.0  # penalty per px that the other block is moved
+    give_up_steps: int = 2  # a candidate's simulation stops after this many steps without gain
 
     def __post_init__(self):
-        for name in ("candidates", "finalists", "rounds", "hold_steps"):
+        for name in ("candidates", "finalists", "rounds", "hold_steps", "give_up_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.scout_substeps < 1:
+            raise ValueError(f"scout_substeps must be >= 1, got {self.scout_substeps}")
         if self.finalists > self.candidates:
             raise ValueError(
                 f"finalists ({self.finalists}) cannot exceed candidates ({self.candidates})"
@@ -53,6 +60,7 @@ class PushPlannerConfig:
             "fine_speed",
             "approach_speed",
             "travel_speed",
+            "accel",
             "standoff",
             "max_length",
             "min_length",
@@ -78,6 +86,7 @@ class _Candidate:
     normal: np.ndarray  # outward contact normal, world frame
     normal_local: np.ndarray
     push: list[np.ndarray]  # the push's targets
+    speed: float  # px per control step of the push
     score: float
 
 
@@ -104,6 +113,13 @@ class PushPlanner:
         self.config = config
         self.rng = np.random.default_rng(seed)
         self.sim = PushBarrierWorld(layout)
+        # Candidates are ranked in a coarser copy (fewer, longer substeps): cheaper, and the
+        # finalists are re-simulated at the environment's own step anyway.
+        ratio = layout.substeps // config.scout_substeps
+        self.scout = PushBarrierWorld(
+            replace(layout, dt=layout.dt * ratio, substeps=config.scout_substeps)
+        )
+        self._goal_vertices: dict[tuple, np.ndarray] = {}
         self.edges = {
             name: _outward_edges(shape.outline) for name, shape in self.sim.shapes.items()
         }
@@ -111,20 +127,38 @@ class PushPlanner:
     # ---- scoring -------------------------------------------------------------------------
     def keypoint_cost(self, name: str, pose, goal) -> float:
         """Mean distance between the block's outline vertices at `pose` and at `goal` (px)."""
-        a = self.sim.block_vertices(name, pose)
-        b = self.sim.block_vertices(name, goal)
-        return float(np.linalg.norm(a - b, axis=1).mean())
+        key = (name, *map(float, goal))
+        ref = self._goal_vertices.get(key)
+        if ref is None:
+            ref = self._goal_vertices[key] = self.sim.block_vertices(name, goal)
+        diff = self.sim.block_vertices(name, pose) - ref
+        return float(np.sqrt((diff * diff).sum(axis=1)).mean())
+
+    @staticmethod
+    def _moved(sim: PushBarrierWorld, name: str, pose) -> bool:
+        """Whether the block in `sim` left `pose` (untouched blocks keep it exactly)."""
+        body = sim.blocks[name]
+        x, y = body.position
+        return x != pose[0] or y != pose[1] or body.angle != pose[2]
 
     def _outcome(
-        self, name: str, state: WorldState, goal, current: float, steps: float
+        self,
+        sim: PushBarrierWorld,
+        name: str,
+        state: WorldState,
+        goal,
+        current: float,
+        steps: float,
     ) -> tuple[float, float]:
-        """(block cost, score) of the private world after a simulated primitive of `steps`
+        """(block cost, score) of world `sim` after a simulated primitive of `steps`
         control steps. The score ranks pushes that help by error removed per step (faster is
         better at every scale), before pushes that do not help, by how much they hurt."""
-        cost = self.keypoint_cost(name, self.sim.block_pose(name), goal)
+        cost = self.keypoint_cost(name, sim.block_pose(name), goal)
         other = [b for b in BLOCK_NAMES if b != name]
         disturbed = sum(
-            self.keypoint_cost(b, self.sim.block_pose(b), state.block_poses[b]) for b in other
+            self.keypoint_cost(b, sim.block_pose(b), state.block_poses[b])
+            for b in other
+            if self._moved(sim, b, state.block_poses[b])
         )
         gain = current - cost - self.config.disturb_weight * disturbed
         return cost, (-gain / max(steps, 1.0) if gain > 0 else -gain)
@@ -136,7 +170,7 @@ class PushPlanner:
 
     # ---- geometry ------------------------------------------------------------------------
     def obstacles(self, world: PushBarrierWorld) -> dict[str, shapely.Polygon]:
-        """Where the agent's centre must not go while travelling: blocks' hulls grown by radius + margin."""
+        """Where the travelling agent's centre may not go: block hulls grown by radius + margin."""
         grow = self.layout.agent_radius + self.config.obstacle_margin
         # Mitred growth keeps the hull's few corners: a small visibility graph.
         return {
@@ -144,30 +178,36 @@ class PushPlanner:
             for b in BLOCK_NAMES
         }
 
-    def _route(
-        self, world, name, start, escape_normal_local, last_block, cand: _Candidate
-    ) -> list[np.ndarray]:
-        """Targets from `start` to the candidate's start point without touching either block."""
-        cfg = self.config
-        obstacles = self.obstacles(world)
+    def _leave(self, world, obstacles, start, escape_local, last_block) -> list[np.ndarray]:
+        """`start`, then a point outside any block's hull it lies in: back out along the normal
+        of the last push (or straight away from the block's centre)."""
         points = [np.asarray(start, float)]
         for b, hull in obstacles.items():
             if hull.contains(shapely.Point(points[0])):
                 pose = world.block_pose(b)
-                if b == last_block and escape_normal_local is not None:
-                    away = _rotation(pose[2]) @ escape_normal_local
+                if b == last_block and escape_local is not None:
+                    away = _rotation(pose[2]) @ escape_local
                 else:
                     away = points[0] - pose[:2]
                 away = away / max(np.linalg.norm(away), 1e-9)
                 points.append(points[0] + away * (exit_distance(hull, points[0], away) + 1.0))
+        return points
+
+    def _route(self, name, obstacles, lead, cand: _Candidate) -> list[np.ndarray]:
+        """Targets from the end of `lead` to the candidate's start without touching a block."""
+        cfg = self.config
         # Leave the pushed block's hull straight along the contact normal: T and L are orthogonally
         # convex, so that line never crosses the block.
         outside = cand.start + cand.normal * (
             exit_distance(obstacles[name], cand.start, cand.normal) + 1.0
         )
-        free = shortest_path(points[-1], outside, list(obstacles.values()), 0.0, self.layout.size)
-        travel = targets_along(points + free[1:], cfg.travel_speed)
-        approach = targets_along([outside, cand.start], cfg.approach_speed)
+        free = shortest_path(lead[-1], outside, list(obstacles.values()), 0.0, self.layout.size)
+        travel = ramped_targets_along(
+            lead + free[1:], cfg.travel_speed, cfg.accel, 0.0, cfg.approach_speed
+        )
+        approach = ramped_targets_along(
+            [outside, cand.start], cfg.approach_speed, cfg.accel, cfg.approach_speed, cand.speed
+        )
         return travel + approach
 
     # ---- search --------------------------------------------------------------------------
@@ -188,17 +228,16 @@ class PushPlanner:
         pose = np.asarray(state.block_poses[name])
         current = self.keypoint_cost(name, pose, goal)
         longest = float(np.clip(1.5 * current, cfg.min_length, cfg.max_length))
+        obstacles = self.obstacles(world)
+        lead = self._leave(world, obstacles, start, escape_normal_local, last_block)
         best = None
         for _ in range(cfg.rounds):
             candidates = self._sample(world, name, pose, state, goal, start, current, longest)
             candidates.sort(key=lambda c: c.score)
             for cand in candidates[: cfg.finalists]:
-                targets = (
-                    self._route(world, name, start, escape_normal_local, last_block, cand)
-                    + cand.push
-                )
+                targets = self._route(name, obstacles, lead, cand) + cand.push
                 self._run(state, targets)
-                cost, score = self._outcome(name, state, goal, current, len(targets))
+                cost, score = self._outcome(self.sim, name, state, goal, current, len(targets))
                 if best is None or score < best[0]:
                     best = (
                         score,
@@ -210,7 +249,7 @@ class PushPlanner:
 
     def _sample(self, world, name, pose, state, goal, start, current, longest) -> list[_Candidate]:
         """Pushes simulated from rest; each is cut at the step where its score is best."""
-        cfg, lay, rng = self.config, self.layout, self.rng
+        cfg, lay, rng, scout = self.config, self.layout, self.rng, self.scout
         starts, vectors, normals = self.edges[name]
         weights = np.linalg.norm(vectors, axis=1)
         rot = _rotation(pose[2])
@@ -236,21 +275,25 @@ class PushPlanner:
             reach_out = cfg.standoff + rng.uniform(0.5, 1.0) * longest
             push = targets_along([first, first + direction * reach_out], speed)
             travel = np.linalg.norm(first - np.asarray(start)) / cfg.travel_speed
-            self.sim.restore(replace(state, agent_position=tuple(first), agent_velocity=(0.0, 0.0)))
-            best_score, best_reach = np.inf, None
+            scout.restore(replace(state, agent_position=tuple(first), agent_velocity=(0.0, 0.0)))
+            best_score, best_reach, worse = np.inf, None, 0
             # The agent runs on past the last target while it catches up (PD lag).
             for target in push + [push[-1]] * LAG_STEPS:
-                self.sim.step(target)
-                if np.allclose(self.sim.block_pose(name), pose, atol=1e-6):
+                if worse >= cfg.give_up_steps:
+                    break  # this push only makes things worse from here on
+                scout.step(target)
+                if not self._moved(scout, name, pose):
                     continue  # not in contact yet
                 # Its motion along the line does not depend on contact (it is kinematic) and
                 # quasi-static pushing depends only on how far it got: a push ending here
                 # leaves the block as it is now.
-                reached = float(np.dot(self.sim.agent_position - first, direction))
+                reached = float(np.dot(scout.agent_position - first, direction))
                 steps = np.ceil(reached / speed) + cfg.hold_steps + travel
-                _, score = self._outcome(name, state, goal, current, steps)
+                _, score = self._outcome(scout, name, state, goal, current, steps)
                 if score < best_score:
-                    best_score, best_reach = score, reached
+                    best_score, best_reach, worse = score, reached, 0
+                else:
+                    worse += 1
             if best_reach is None:
                 continue  # never touched the block
             cut = targets_along([first, first + direction * best_reach], speed)
@@ -260,6 +303,7 @@ class PushPlanner:
                     normal=normal,
                     normal_local=normals[e],
                     push=cut + [cut[-1]] * cfg.hold_steps,
+                    speed=speed,
                     score=best_score,
                 )
             )

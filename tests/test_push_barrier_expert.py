@@ -1,0 +1,101 @@
+"""PushBarrier scripted expert: success over 20 seeds within the episode limit, smooth bounded
+motion, skill labels that follow the predicates, single-skill starts, argument checks."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from sim_bridge.experts.push_barrier import PushBarrierExpert, PushBarrierExpertConfig
+from sim_bridge.experts.push_barrier_planner import PushPlannerConfig
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+
+SEEDS = range(20)
+
+
+def rollout(env, expert, seed, options=None, order=None):
+    """Run the expert to success or the time limit; return per-step records."""
+    obs, info = env.reset(seed=seed, options=options)
+    expert.reset(env, order=order)
+    u = env.unwrapped
+    rec = {"action": [], "agent": [u.world.agent_position.copy()], "skill": [], "pred": []}
+    while True:
+        action = expert.act(obs)
+        rec["action"].append(action)
+        rec["skill"].append(expert.skill)
+        rec["pred"].append(info["predicates"])
+        obs, _, terminated, truncated, info = env.step(action)
+        rec["agent"].append(u.world.agent_position.copy())
+        if terminated or truncated:
+            rec["success"] = info["success"]
+            return {k: (np.array(v) if k != "success" else v) for k, v in rec.items()}
+
+
+@pytest.fixture(scope="module")
+def episodes():
+    env = gym.make("PACTS/PushBarrier-v0")  # the registered limit: 800 control steps
+    runs = []
+    for seed in SEEDS:
+        expert = PushBarrierExpert(seed=seed)
+        runs.append(rollout(env, expert, seed) | {"order": list(expert.order)})
+    env.close()
+    return runs
+
+
+@pytest.mark.slow
+def test_expert_reaches_max_reward_in_at_least_95_percent_of_20_seeds(episodes):
+    successes = sum(run["success"] for run in episodes)
+    assert successes >= 19, f"{successes}/20 seeds aligned both blocks within 800 steps"
+    lengths = [len(run["action"]) for run in episodes if run["success"]]
+    assert max(lengths) < 800 and np.median(lengths) < 600  # measured: median ~480, max ~560
+    orders = {tuple(run["order"]) for run in episodes}
+    assert orders == {("t", "l"), ("l", "t")}  # both random orders were demonstrated
+
+
+@pytest.mark.slow
+def test_expert_motion_is_smooth_and_bounded(episodes):
+    speed = PushPlannerConfig().travel_speed
+    for run in episodes:
+        step = np.linalg.norm(np.diff(run["action"], axis=0), axis=1)
+        assert step.max() <= speed + 1e-3  # the commanded target never jumps
+        agent_step = np.linalg.norm(np.diff(run["agent"], axis=0), axis=1)
+        # the critically damped PD agent does not overshoot the target's speed
+        assert agent_step.max() <= speed + 0.5
+
+
+@pytest.mark.slow
+def test_skill_labels_follow_the_predicates(episodes):
+    for run in episodes:
+        skills, pred = run["skill"], run["pred"]
+        first, second = (f"align_{b}" for b in run["order"])
+        opened = int(np.argmax(pred[:, 0]))  # first frame that observes (barrier_open)
+        assert set(skills[:opened]) == {"open_barrier"} and skills[opened] == first
+        t_index = {"align_t": 3, "align_l": 4}[first]
+        handover = int(np.argmax(skills == second))
+        assert handover > opened and pred[handover, t_index]  # the first block is aligned by then
+        assert set(skills[handover:]) == {second}
+
+
+def test_expert_runs_a_single_skill_from_a_reset_option():
+    env = gym.make("PACTS/PushBarrier-v0")
+    run = rollout(env, PushBarrierExpert(seed=1), seed=1, options={"aligned": ["t"]})
+    assert run["success"] and set(run["skill"]) == {"align_l"}
+    run = rollout(
+        env, PushBarrierExpert(seed=2), seed=2, options={"through": ["l"]}, order=["l", "t"]
+    )
+    assert run["success"] and run["skill"][0] == "align_l"
+
+
+def test_expert_rejects_bad_orders_and_configs():
+    env = gym.make("PACTS/PushBarrier-v0")
+    env.reset(seed=0)
+    expert = PushBarrierExpert(seed=0)
+    with pytest.raises(ValueError, match="order"):
+        expert.reset(env, order=["t", "t"])
+    with pytest.raises(ValueError, match="order"):
+        expert.reset(env, order=["t", "x"])
+    with pytest.raises(RuntimeError, match="reset"):
+        PushBarrierExpert().act(None)
+    with pytest.raises(ValueError, match="finish_coverage"):
+        PushBarrierExpertConfig(finish_coverage=1.5)
+    with pytest.raises(ValueError, match="finalists"):
+        PushPlannerConfig(candidates=2, finalists=3)
