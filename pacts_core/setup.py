@@ -20,6 +20,7 @@ setup(
         "console_scripts": ["pacts = pacts_core.cli:main"],
         "pacts.commands": [
             "train = pacts_core.training.cli:register",
+            "export = pacts_core.training.cli:register_export",
             "label = pacts_core.toolkit.cli:register_label",
             "segment = pacts_core.toolkit.cli:register_segment",
             "eval = pacts_core.evaluation.cli:register",

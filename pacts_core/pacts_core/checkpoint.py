@@ -125,3 +125,14 @@ def optimizer_from_flat(tensors: dict[str, torch.Tensor], meta: dict[str, Any]) 
         pid, key = name.split(".", 1)
         state.setdefault(int(pid), {})[key] = value
     return {"state": state, "param_groups": meta["param_groups"]}
+
+
+def export_checkpoint(source: str | Path, target: str | Path, half: bool = True) -> Path:
+    """A deployment copy: inference weights only (float16 when `half`), no training state.
+    Loading casts the weights back to the model's float32 parameters."""
+    data = read_checkpoint(source)
+    weights = data["weights"]
+    if half:
+        weights = {k: v.half() if v.is_floating_point() else v for k, v in weights.items()}
+    config = {k: v for k, v in data["config"].items() if k != "format"}
+    return write_checkpoint(target, config=config, weights=weights, normalizers=data["normalizers"])

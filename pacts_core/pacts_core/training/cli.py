@@ -57,3 +57,20 @@ def register(subparsers) -> None:
                         help="dotted overrides, e.g. train.steps=500")
     parser.add_argument("--resume", action="store_true", help="continue from <output>/last")
     parser.set_defaults(func=run_train)
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from pacts_core.checkpoint import export_checkpoint
+
+    path = export_checkpoint(args.checkpoint, args.output, half=not args.float32)
+    size = sum(f.stat().st_size for f in path.iterdir()) / 1e6
+    print(f"exported {args.checkpoint} -> {path} ({size:.1f} MB)")
+    return 0
+
+
+def register_export(subparsers) -> None:
+    parser = subparsers.add_parser("export", help="copy a checkpoint for deployment (no training state)")
+    parser.add_argument("checkpoint", help="checkpoint directory, e.g. runs/pack_red/last")
+    parser.add_argument("output", help="where to write the deployment checkpoint")
+    parser.add_argument("--float32", action="store_true", help="keep float32 weights (default: float16)")
+    parser.set_defaults(func=run_export)

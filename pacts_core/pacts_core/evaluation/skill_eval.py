@@ -1,0 +1,81 @@
+"""One learned skill, alone, from start states where it applies: success and belief quality.
+
+The skill runs in receding horizon (sample a chunk, execute a prefix, re-observe) until the
+oracle shows its PDDL effects for `hold` consecutive steps, or `max_steps` pass.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+
+@dataclass
+class SkillEpisode:
+    success: bool
+    steps: int
+    beliefs: np.ndarray
+    """[N, J] next-step beliefs (row 0) at every executed step."""
+    oracle: np.ndarray
+    """[N, J] oracle predicates after that step."""
+
+
+def run_skill_episode(env: gym.Env, policy, effects: dict[str, bool], seed: int,
+                      reset_options: dict | None = None, max_steps: int = 200,
+                      execute_steps: int = 8, hold: int = 2) -> SkillEpisode:
+    obs, _ = env.reset(seed=seed, options=reset_options)
+    names = list(env.unwrapped.predicate_names)
+    targets = [(names.index(atom), value) for atom, value in effects.items()]
+    history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
+    beliefs, oracle = [], []
+    held = steps = 0
+    while steps < max_steps:
+        actions, chunk_beliefs = policy.sample(np.stack(history), seed=seed * 100_003 + steps)
+        for k in range(min(execute_steps, len(actions))):
+            obs, _, _, _, info = env.step(actions[k])
+            history.append(obs)
+            steps += 1
+            # Row k of the chunk is the belief about the state after executing action k.
+            beliefs.append(chunk_beliefs[k])
+            oracle.append(info["predicates"])
+            held = held + 1 if all(info["predicates"][i] == v for i, v in targets) else 0
+            if held >= hold:
+                return SkillEpisode(True, steps, np.array(beliefs), np.array(oracle))
+            if steps >= max_steps:
+                break
+    return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle))
+
+
+def macro_f1(beliefs: np.ndarray, oracle: np.ndarray, threshold: float = 0.5) -> float:
+    """Mean per-predicate F1; a predicate never true in truth nor prediction counts as 1."""
+    predicted = beliefs > threshold
+    truth = oracle.astype(bool)
+    scores = []
+    for j in range(truth.shape[1]):
+        tp = np.sum(predicted[:, j] & truth[:, j])
+        fp = np.sum(predicted[:, j] & ~truth[:, j])
+        fn = np.sum(~predicted[:, j] & truth[:, j])
+        scores.append(1.0 if tp + fp + fn == 0 else 2 * tp / (2 * tp + fp + fn))
+    return float(np.mean(scores))
+
+
+def evaluate_skill(env_id: str, policy, effects: dict[str, bool], seeds: list[int],
+                   options_for_seed=None, **episode_kwargs) -> dict:
+    env = gym.make(env_id)
+    episodes = []
+    for seed in tqdm(seeds, desc=f"eval {policy.skill}", leave=False):
+        options = options_for_seed(seed) if options_for_seed is not None else None
+        episodes.append(run_skill_episode(env, policy, effects, seed, options, **episode_kwargs))
+    env.close()
+    beliefs = np.concatenate([e.beliefs for e in episodes])
+    oracle = np.concatenate([e.oracle for e in episodes])
+    return {
+        "skill": policy.skill,
+        "episodes": len(episodes),
+        "success_rate": float(np.mean([e.success for e in episodes])),
+        "mean_steps_success": float(np.mean([e.steps for e in episodes if e.success] or [np.nan])),
+        "belief_macro_f1": macro_f1(beliefs, oracle),
+        "belief_accuracy": float(np.mean((beliefs > 0.5) == oracle.astype(bool))),
+    }
