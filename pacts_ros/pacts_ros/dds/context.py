@@ -14,14 +14,14 @@ import weakref
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from cyclonedds.core import Policy, Qos
+from cyclonedds.core import DDSException, Policy, Qos
 from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.topic import Topic
 
 from . import config, wire
 from .arguments import RosArguments, parse_ros_args
 from .exceptions import NotInitializedException
-from .logging import set_logger_level
+from .logging import get_logger, set_logger_level
 from .typesupport import registry
 
 if TYPE_CHECKING:
@@ -140,9 +140,7 @@ class Context:
         with _domains_lock:
             entry = _domains.get(domain_id)
             if entry is None:
-                xml = config.cyclone_config()
-                # With CYCLONEDDS_URI set, Cyclone configures the domain from it by itself.
-                entry = [Domain(domain_id, xml) if xml is not None else None, 0]
+                entry = [_create_domain(domain_id), 0]
                 _domains[domain_id] = entry
             entry[1] += 1
         return DomainParticipant(domain_id, qos=Qos(Policy.Userdata(data=b"enclave=/;")))
@@ -216,6 +214,21 @@ class Context:
             if self._graph is None:
                 self._graph = GraphCache(self)
             return self._graph
+
+
+def _create_domain(domain_id: int) -> Domain | None:
+    """Our loopback-configured domain; None when Cyclone should configure it (CYCLONEDDS_URI)
+    or when something else in this process already created it."""
+    xml = config.cyclone_config()
+    if xml is None:
+        return None
+    try:
+        return Domain(domain_id, xml)
+    except DDSException:
+        get_logger("pacts_ros.dds").debug(
+            f"domain {domain_id} already exists in this process; joining it as configured"
+        )
+        return None
 
 
 _default_context = Context()

@@ -65,6 +65,7 @@ class Service(Waitable):
                                   dds_qos(qos_profile, writer=True, user_data=reply_data))
         self._condition = ReadCondition(self._reader, wire.ANY_STATE)
         self._clients_seen: set[str] = set()
+        self._writers_ready: set[int] = set()  # request writers whose reply reader we matched
         self.reader_gid = wire.guid_bytes(self._reader)
         self.writer_gid = wire.guid_bytes(self._writer)
 
@@ -103,6 +104,8 @@ class Service(Waitable):
 
     def _wait_for_client(self, client_writer: int) -> bool:
         """Hold the reply until our reply writer has matched the caller's reply reader."""
+        if client_writer in self._writers_ready:
+            return True
         deadline = time.monotonic() + REPLY_MATCH_TIMEOUT_S
         while True:
             endpoint = self._reader.get_matched_publication_data(client_writer)
@@ -110,12 +113,14 @@ class Service(Waitable):
                 return False  # the client is gone: nobody to answer
             client_id = wire.user_data_value(endpoint.qos, "clientid")
             if client_id is None or client_id in self._clients_seen:
+                self._writers_ready.add(client_writer)
                 return True
             for handle in self._writer.get_matched_subscriptions():
                 matched = self._writer.get_matched_subscription_data(handle)
                 if matched is not None:
                     self._clients_seen.add(wire.user_data_value(matched.qos, "clientid") or "")
             if client_id in self._clients_seen:
+                self._writers_ready.add(client_writer)
                 return True
             if time.monotonic() >= deadline:
                 self._node.get_logger().warning(

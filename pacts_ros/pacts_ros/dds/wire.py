@@ -81,6 +81,11 @@ def user_data_value(qos: Any, key: str) -> str | None:
 class KeyedWaitSet(WaitSet):
     """A waitset that reports which of its conditions fired, by small integer keys."""
 
+    def __init__(self, participant: Entity) -> None:
+        super().__init__(participant)
+        self._keys = (ct.c_void_p * 1)()
+        self._keys_pointer = ct.cast(self._keys, ct.POINTER(ct.c_void_p))
+
     def attach_keyed(self, entity: Entity, key: int) -> None:
         if key <= 0:
             raise ValueError("waitset keys start at 1 (0 reads back as NULL)")
@@ -88,6 +93,9 @@ class KeyedWaitSet(WaitSet):
         if code < 0:
             raise DDSException(code, f"attaching {entity!r}")
         self.attached.append((entity, None))
+        if len(self.attached) > len(self._keys):  # one result slot per attached condition
+            self._keys = (ct.c_void_p * (2 * len(self.attached)))()
+            self._keys_pointer = ct.cast(self._keys, ct.POINTER(ct.c_void_p))
 
     def detach_all(self) -> None:
         for entity, _ in self.attached:
@@ -95,10 +103,8 @@ class KeyedWaitSet(WaitSet):
         self.attached = []
 
     def wait_keys(self, timeout_ns: int) -> list[int]:
-        capacity = max(1, len(self.attached))
-        keys = (ct.c_void_p * capacity)()
-        count = self._waitset_wait(self._ref, ct.cast(keys, ct.POINTER(ct.c_void_p)), capacity,
-                                   timeout_ns)
+        keys = self._keys
+        count = self._waitset_wait(self._ref, self._keys_pointer, len(keys), timeout_ns)
         if count < 0:
             raise DDSException(count, "waiting on a waitset")
-        return [keys[i] for i in range(min(count, capacity)) if keys[i]]
+        return [keys[i] for i in range(min(count, len(keys))) if keys[i]]
