@@ -313,6 +313,18 @@ def test_a_timed_out_skill_replans_then_fails_within_the_bound(cubes):
     assert events[-1].time == pytest.approx(2.0, abs=2 * DT)  # two timeouts, no third try
 
 
+def test_a_skill_that_reports_a_fault_fails_at_once_without_waiting_for_the_timeout(cubes):
+    config = ExecutorConfig(skill_timeout_s=30.0, max_step_failures=2)
+    world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})
+    handles["pack_red"].fault = lambda: "node /pack_red is gone"
+    executor.set_goal("(packed red)")
+    events = run(executor, world)
+    assert executor.status is PlanState.FAILED
+    assert kinds(events).count(EventKind.SKILL_FAULT) == 2
+    assert any("node /pack_red is gone" in e.message for e in events)
+    assert events[-1].time < 1.0  # long before the 30 s timeout
+
+
 def test_max_replans_bounds_replanning(cubes):
     config = ExecutorConfig(skill_timeout_s=0.5, max_replans=0)
     world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})

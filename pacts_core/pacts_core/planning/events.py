@@ -28,6 +28,7 @@ class EventKind(StrEnum):
     STEP_SUCCEEDED = "step_succeeded"  # the active skill's effects hold
     VIOLATION = "violation"  # atoms the remaining plan needs no longer hold
     SKILL_TIMEOUT = "skill_timeout"
+    SKILL_FAULT = "skill_fault"  # the skill reported it cannot run (e.g. its node is gone)
     REPLANNING = "replanning"
     REPLANNED = "replanned"
     SUCCEEDED = "succeeded"

@@ -263,16 +263,23 @@ class Executor:
                 self._stop_active(f"its preconditions {_names(own_broken)} broke")
             self._replan(f"{_names(broken)} broke while {skill} ran", keep_active=not own_broken)
             return
+        fault = getattr(self._handles[skill], "fault", lambda: None)()
         elapsed = self._now - self._started_at
-        if elapsed >= self.config.skill_timeout_s:
-            self._stop_active(f"timed out after {elapsed:.1f} s")
-            self._failures[(monitor.action.name, state)] += 1
-            failures = self._failures[(monitor.action.name, state)]
-            self._emit(EventKind.SKILL_TIMEOUT,
-                       f"{skill} did not achieve {monitor.action.effect.text} within "
-                       f"{self.config.skill_timeout_s} s (failure {failures} of "
-                       f"{self.config.max_step_failures} allowed from this state)")
-            self._replan(f"{skill} timed out")
+        if fault:
+            self._fail_step(monitor, state, EventKind.SKILL_FAULT, f"{skill} failed: {fault}",
+                            f"{skill} failed")
+        elif elapsed >= self.config.skill_timeout_s:
+            self._fail_step(monitor, state, EventKind.SKILL_TIMEOUT,
+                            f"{skill} did not achieve {monitor.action.effect.text} within "
+                            f"{self.config.skill_timeout_s} s", f"{skill} timed out")
+
+    def _fail_step(self, monitor, state: State, kind: EventKind, what: str, reason: str) -> None:
+        self._stop_active(what)
+        self._failures[(monitor.action.name, state)] += 1
+        failures = self._failures[(monitor.action.name, state)]
+        self._emit(kind, f"{what} (failure {failures} of {self.config.max_step_failures} "
+                         "allowed from this state)")
+        self._replan(reason)
 
     def _replan(self, reason: str, keep_active: bool = False) -> None:
         """Plan again from the sensed state (from the active step's outcome, if it goes on)."""

@@ -11,7 +11,8 @@ class SkillHandle(Protocol):
     start() begins the receding-horizon loop, stop() ends it; both must be safe to call again.
     beliefs() gives the latest next-step beliefs (row 0 of the predicate-belief trajectory) for
     every predicate the skill models, as ground atom -> belief in [0, 1], or None before the
-    first sample.
+    first sample. A handle may also define fault() -> str | None: a reason why the skill
+    cannot run (e.g. its node is gone), which the executor treats as a failed step.
     """
 
     def start(self) -> None: ...
