@@ -271,5 +271,7 @@ def test_signal_shutdown_stops_spin_with_external_shutdown(context):
     own.stop_from_signal()
     thread.join(5.0)
     assert outcome and outcome[0] - stopped < 1.0
-    own.release()
+    own.shutdown()  # after a signal, shutdown() still releases the participant, quietly
     assert not own.ok()
+    with pytest.raises(RuntimeError, match="already shut down"):
+        own.shutdown()

@@ -33,13 +33,29 @@ from .task import Future
 _global_executor: Executor | None = None
 
 
+class InitContextManager:
+    """What init() returns: `with rclpy.init(args=args): ...` shuts down on leaving."""
+
+    def __init__(self, context: Context) -> None:
+        self.context = context
+
+    def __enter__(self) -> InitContextManager:
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        self.context.try_shutdown()
+
+
 def init(*, args: list[str] | None = None, context: Context | None = None,
-         domain_id: int | None = None, signal_handler_options: Any = None) -> None:
+         domain_id: int | None = None, signal_handler_options: Any = None
+         ) -> InitContextManager:
     """Parse --ros-args from args and prepare the context (the participant comes with the
-    first node). SIGINT/SIGTERM then shut the contexts down."""
-    (context or get_default_context()).init(args, domain_id=domain_id)
+    first node). SIGINT/SIGTERM then stop the contexts: spinning ends."""
+    context = context or get_default_context()
+    context.init(args, domain_id=domain_id)
     if signal_handler_options is None or signal_handler_options:
         install_signal_handlers()
+    return InitContextManager(context)
 
 
 def ok(*, context: Context | None = None) -> bool:

@@ -50,26 +50,26 @@ class Context:
         self._shutdown_callbacks: list[Callable[[], None]] = []
         self._client_service_ids = itertools.count(1)
         self._exit_hook = False
+        self._released = False
 
     # ---- lifecycle ---------------------------------------------------------------------
     def init(self, args: list[str] | None = None, *, domain_id: int | None = None) -> None:
         with self._lock:
-            if self._initialized and not self._shutdown:
+            if self._initialized and not self._released:
                 raise RuntimeError("this context is already initialized")
             self.argv = list(args or [])
             self.ros_arguments = parse_ros_args(self.argv)
             for logger, level in self.ros_arguments.log_levels:
                 set_logger_level(logger, level)
             self._domain_id = config.domain_id() if domain_id is None else int(domain_id)
-            self._initialized, self._shutdown = True, False
+            self._initialized, self._shutdown, self._released = True, False, False
             _contexts.add(self)
             if not self._exit_hook:
                 atexit.register(self._at_exit)
                 self._exit_hook = True
 
     def _at_exit(self) -> None:
-        if self.ok():
-            self._stop()
+        self._stop()
         self.release()
 
     def ok(self) -> bool:
@@ -86,18 +86,23 @@ class Context:
         self._shutdown_callbacks.append(callback)
 
     def shutdown(self) -> None:
-        """Stop every executor of this context, then destroy its nodes and its participant."""
-        self._stop()
+        """Stop every executor of this context, then destroy its nodes and its participant.
+        After a signal stopped the context, this still releases what it holds (no error)."""
+        with self._lock:
+            if not self._initialized or self._released:
+                raise RuntimeError("the context is not initialized or already shut down")
+        if not self._shutdown:
+            self._stop()
         self.release()
 
     def try_shutdown(self) -> None:
-        if self.ok():
+        if self._initialized and not self._released:
             self.shutdown()
 
     def _stop(self) -> None:
         with self._lock:
             if not self.ok():
-                raise RuntimeError("the context is not initialized or already shut down")
+                return
             self._shutdown = True
             callbacks, self._shutdown_callbacks = self._shutdown_callbacks, []
         for callback in callbacks:
@@ -106,14 +111,14 @@ class Context:
     def stop_from_signal(self) -> None:
         """Only flag and wake (a signal handler may interrupt an executor mid-take);
         resources go at the following shutdown() or at exit."""
-        if self.ok():
-            self._stop()
+        self._stop()
 
     def release(self) -> None:
         with self._lock:
             for node in list(self._nodes):
                 node.destroy_node()
             self._release_participant()
+            self._released = self._initialized
 
     @property
     def domain_id(self) -> int:

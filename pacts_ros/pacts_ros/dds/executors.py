@@ -18,6 +18,7 @@ from collections.abc import Callable, Coroutine
 from concurrent.futures import ThreadPoolExecutor
 from typing import TYPE_CHECKING, Any
 
+from cyclonedds.core import DDSException
 from cyclonedds.core import GuardCondition as DdsGuardCondition
 
 from .callback_groups import CallbackGroup
@@ -197,6 +198,9 @@ class Executor:
             return
         try:
             waitable.execute_one(self)
+        except DDSException:
+            if not waitable.destroyed:
+                raise  # a destroyed entity's last reply has nowhere to go
         finally:
             if waitable.pending and not waitable.destroyed:
                 self._enqueue(waitable)
@@ -228,7 +232,12 @@ class Executor:
                 continue
             waitable = self._keyed.get(key)
             if waitable is not None and not waitable.destroyed:
-                waitable.collect()
+                try:
+                    waitable.collect()
+                except DDSException:
+                    if not waitable.destroyed:
+                        raise
+                    continue  # destroyed by another thread while we were taking from it
                 if waitable.pending:
                     self._enqueue(waitable)
         for timer in self._timers:
