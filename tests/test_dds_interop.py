@@ -7,13 +7,21 @@ import threading
 
 import pytest
 import yaml
-from dds_testing import cli, sample_messages, start_peer, use_test_domain, wait_until
+from dds_testing import (
+    cli,
+    rosbags_store,
+    sample_messages,
+    start_peer,
+    to_rosbags,
+    unpadded_equal,
+    use_test_domain,
+    wait_until,
+)
 from pacts_ros.dds.context import Context
 from pacts_ros.dds.executors import SingleThreadedExecutor
 from pacts_ros.dds.node import Node
 from pacts_ros.dds.qos import qos_profile_latched
 from pacts_ros.interfaces import msg_type
-from test_dds_types import rosbags_store, to_rosbags, unpadded_equal
 
 from pacts_ros import cli as pacts_cli
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dds_testing import sample_messages
+from dds_testing import rosbags_store, sample_messages, to_idl, to_rosbags, unpadded_equal
 from pacts_ros.dds.messages import MessageFieldError
 from pacts_ros.dds.typesupport import DeserializationError, UnknownTypeError, registry
 from pacts_ros.interfaces import (
@@ -16,48 +16,7 @@ from pacts_ros.interfaces import (
     msg_type,
     validate_message,
 )
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-PACTS_MESSAGES = ["Observation", "ActionChunk", "PredicateState", "PredicateBeliefs",
-                  "PlanStatus"]
-
-
-def rosbags_store():
-    """A fresh rosbags Jazzy store with our .msg files, using rosbags' own dataclasses."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    root = next(r for r in registry().search_roots if (r / "pacts_interfaces").is_dir())
-    for name in PACTS_MESSAGES:
-        text = (root / "pacts_interfaces" / "msg" / f"{name}.msg").read_text()
-        store.register(get_types_from_msg(text, f"pacts_interfaces/msg/{name}"))
-    return store
-
-
-def to_rosbags(message, store):
-    """The same message as rosbags' dataclass (field by field)."""
-    if hasattr(message, "_fields"):
-        cls = store.types[message.__msgtype__]
-        return cls(**{f: to_rosbags(getattr(message, f), store) for f in message._fields})
-    if isinstance(message, list):
-        return [to_rosbags(item, store) for item in message]
-    return message
-
-
-def to_idl(message):
-    """The same message as cyclonedds-python IdlStruct (for its independent serializer)."""
-    if hasattr(message, "_fields"):
-        cls = registry().idl_class(message.__msgtype__)
-        return cls(**{f: to_idl(getattr(message, f)) for f in message._fields})
-    if isinstance(message, np.ndarray):
-        return message.tolist()
-    if isinstance(message, list):
-        return [to_idl(item) for item in message]
-    return message
-
-
-def unpadded_equal(ours: bytes, reference: bytes) -> bool:
-    # Cyclone writers pad payloads to a multiple of 4 with zeros; readers ignore the padding.
-    return ours[: len(reference)] == reference and not any(ours[len(reference):]) \
-        and len(ours) - len(reference) < 4
+from rosbags.typesys import get_types_from_msg
 
 
 @pytest.mark.parametrize("typename", sorted(sample_messages(msg_type)))

@@ -67,6 +67,7 @@ class Node:
         self._generation = 0
         self._executor: Any = None
         self._destroyed = False
+        self._announced = False  # in ros_discovery_info yet: announce once, when complete
         self.publishers: list[Publisher] = []
         self.subscriptions: list[Subscription] = []
         self.services: list[Service] = []
@@ -87,6 +88,7 @@ class Node:
             from .parameter_service import ParameterService
 
             self._parameter_service = ParameterService(self)
+        self._announced = True
         self._context.register_node(self)
 
     # ---- identity ----------------------------------------------------------------------
@@ -202,7 +204,7 @@ class Node:
         executor = self._executor
         if executor is not None:
             executor.wake()
-        if graph and not self._destroyed:
+        if graph and self._announced and not self._destroyed:
             self._context.publish_graph()
 
     def destroy_publisher(self, publisher: Publisher) -> bool:
