@@ -53,16 +53,16 @@ class ProcessSpec:
 
 # ---- locating packages and files -----------------------------------------------------------
 def package_share(package: str) -> Path:
-    """The share directory of a package: an ament prefix, this environment's share/, or the
-    source tree of an editable install (the directory holding its package.xml)."""
+    """The share directory of a package: an ament prefix, the source tree of an editable
+    install (the directory holding its package.xml), or this environment's share/."""
     candidates = [Path(p) / "share" / package
                   for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    candidates.append(Path(sys.prefix) / "share" / package)
     spec = importlib.util.find_spec(package) if _is_identifier(package) else None
     for location in (spec.submodule_search_locations or []) if spec is not None else []:
-        # ament_python layout: <share>/package.xml next to (or, namespace-imported, at)
-        # the module directory.
+        # An editable install's source tree (ament_python layout: package.xml next to the
+        # module directory, or at it when imported as a namespace) is newer than any copy.
         candidates += [Path(location).resolve().parent, Path(location).resolve()]
+    candidates.append(Path(sys.prefix) / "share" / package)
     for candidate in candidates:
         if (candidate / "package.xml").is_file() or (candidate / "launch").is_dir():
             return candidate
