@@ -34,6 +34,10 @@ class BlockShape:
     color: tuple[int, int, int]
 
     @property
+    def outline_xy(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.outline[:, 0], self.outline[:, 1]
+
+    @property
     def area(self) -> float:
         x, y = self.outline[:, 0], self.outline[:, 1]
         return float(abs((x * np.roll(y, -1) - np.roll(x, -1) * y).sum()) / 2.0)

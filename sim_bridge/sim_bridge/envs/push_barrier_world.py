@@ -8,6 +8,7 @@ is 0 explicitly. The agent is kinematic, so it passes over static walls and the 
 barrier stops blocks, not the pusher.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,7 +116,8 @@ class PushBarrierWorld:
 
     def block_pose(self, name: str) -> np.ndarray:
         body = self.blocks[name]
-        return np.array([body.position.x, body.position.y, body.angle], dtype=np.float64)
+        x, y = _get_position(body)
+        return np.array([x, y, body.angle], dtype=np.float64)
 
     def set_block_pose(self, name: str, pose) -> None:
         body = self.blocks[name]
@@ -165,9 +167,15 @@ class PushBarrierWorld:
         return shapely.Polygon(self.block_vertices(name, pose))
 
     def block_vertices(self, name: str, pose=None) -> np.ndarray:
-        x, y, a = self.block_pose(name) if pose is None else pose
-        c, s = np.cos(a), np.sin(a)
-        return self.shapes[name].outline @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+        """The block's outline in the world at `pose` (default: where it is now)."""
+        if pose is None:
+            body = self.blocks[name]
+            (x, y), a = _get_position(body), body.angle
+        else:
+            x, y, a = pose
+        c, s = math.cos(a), math.sin(a)
+        ox, oy = self.shapes[name].outline_xy
+        return np.column_stack((ox * c - oy * s + x, ox * s + oy * c + y))
 
     def coverage(self, name: str, pose=None) -> float:
         """Fraction of the goal polygon covered by the block (Push-T's success measure)."""

@@ -188,8 +188,9 @@ class PushBarrierExpert:
 
 def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
-    L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env with seed
-    `seed + k`; failed attempts are skipped. Features: state, action, the oracle's dense
+    L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
+    fresh expert, with `seed + k` (so each episode replays from its seed alone); failed
+    attempts are skipped. Features: state, action, the oracle's dense
     predicates (observation.predicates), the executing skill (skill_index, names = SKILLS) and,
     when `camera`, the 96 x 96 camera as video."""
     if int(episodes) != episodes or episodes < 1:
@@ -220,7 +221,6 @@ def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
             "shape": [size, size, 3],
             "names": ["height", "width", "channels"],
         }
-    expert = PushBarrierExpert(seed=seed)
     attempts = 0
     try:
         writer = LeRobotWriter(
@@ -232,6 +232,7 @@ def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
                     raise RuntimeError(
                         f"only {writer.num_episodes} of {attempts} expert episodes succeeded"
                     )
+                expert = PushBarrierExpert(seed=seed + attempts)
                 frames = demonstration(env, expert, seed=seed + attempts)
                 attempts += 1
                 if frames is None:

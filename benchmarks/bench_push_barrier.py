@@ -1,0 +1,122 @@
+"""PushBarrier speed: env step (state and pixel observations), renders and expert throughput,
+against bare pymunk physics.
+
+The baseline, measured in the same run on the same actions, is what no env can avoid: the
+agent's velocity set toward the target, then pymunk's `space.step` 10 times (one 10 Hz control
+step of 100 Hz physics).
+Run: .venv/bin/python benchmarks/bench_push_barrier.py [--repeats N]
+"""
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+from sim_bridge.envs.push_barrier import PushBarrierEnv
+from sim_bridge.envs.push_barrier_render import render_world
+from sim_bridge.experts.push_barrier import PushBarrierExpert
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+
+
+def expert_actions(seed: int) -> np.ndarray:
+    env = gym.make("PACTS/PushBarrier-v0")
+    obs, _ = env.reset(seed=seed)
+    expert = PushBarrierExpert(seed=seed)
+    expert.reset(env)
+    actions = []
+    while True:
+        action = expert.act(obs)
+        actions.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(actions)
+
+
+def best_ms_per_step(runs: dict, steps: int, repeats: int) -> dict[str, float]:
+    """Best of `repeats` for each run, interleaved so that load from other users of the shared
+    machine hits every row alike; the minimum is the least disturbed measurement."""
+    best = dict.fromkeys(runs, np.inf)
+    for _ in range(repeats):
+        for label, run in runs.items():
+            start = time.perf_counter()
+            run()
+            best[label] = min(best[label], time.perf_counter() - start)
+    return {label: seconds / steps * 1e3 for label, seconds in best.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timed repeats of each row")
+    args = parser.parse_args()
+
+    actions = expert_actions(seed=0)
+    n = len(actions)
+    env = PushBarrierEnv()
+    lay = env.layout
+    control_dt = lay.dt * lay.substeps
+
+    def bare_physics():
+        env.reset(seed=0)
+        space, agent = env.world.space, env.world.agent
+        env.world.open_barrier()  # the expert's episode opens it within its first steps
+        for a in actions:
+            agent.velocity = (
+                (a[0] - agent.position.x) / control_dt,
+                (a[1] - agent.position.y) / control_dt,
+            )
+            for _ in range(lay.substeps):
+                space.step(lay.dt)
+
+    def world_steps():
+        env.reset(seed=0)
+        for a in actions:
+            env.world.step(a)
+
+    def env_steps():
+        env.reset(seed=0)
+        for a in actions:
+            env.step(a)
+
+    pixel_env = PushBarrierEnv(obs_type="pixels_state")
+
+    def pixel_steps():
+        pixel_env.reset(seed=0)
+        for a in actions:
+            pixel_env.step(a)
+
+    def renders(size):
+        return lambda: [render_world(env.world, size) for _ in range(n)]
+
+    def expert_episode():  # the same episode as `actions`: same env seed and expert seed
+        obs, _ = env.reset(seed=0)
+        expert = PushBarrierExpert(seed=0)
+        expert.reset(env)
+        for _ in range(n):
+            obs, *_ = env.step(expert.act(obs))
+
+    rows = best_ms_per_step(
+        {
+            "bare space.step x 10 (baseline)": bare_physics,
+            "world.step (PD agent, button)": world_steps,
+            "env.step, state obs": env_steps,
+            "env.step, pixels_state obs": pixel_steps,
+            "render 96 x 96": renders(96),
+            "render 512 x 512 (videos)": renders(512),
+            "expert.act + env.step": expert_episode,
+        },
+        n,
+        args.repeats,
+    )
+    baseline = rows["bare space.step x 10 (baseline)"]
+    print(f"{n} control steps of an expert episode; best of {args.repeats}")
+    print(f"{'what':40s} {'ms/step':>8s} {'x baseline':>11s}")
+    for label, ms in rows.items():
+        print(f"{label:40s} {ms:8.3f} {ms / baseline:11.2f}")
+    print(f"expert throughput: {1e3 / rows['expert.act + env.step']:.0f} control steps/s")
+
+
+if __name__ == "__main__":
+    main()

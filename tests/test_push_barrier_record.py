@@ -1,0 +1,89 @@
+"""PushBarrier demonstrations written as a LeRobot v3 dataset read back intact: dense
+predicate labels, per-frame skill_index with the skill names, the camera video."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from pacts_core.data.lerobot import LeRobotDataset
+from sim_bridge.envs.push_barrier import PushBarrierEnv
+from sim_bridge.experts.push_barrier import (
+    CAMERA_KEY,
+    SKILLS,
+    TASK,
+    PushBarrierExpert,
+    demonstration,
+    record_push_barrier,
+)
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+
+SEED = 3
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("push_barrier") / "demos"
+    assert record_push_barrier(root, episodes=2, seed=SEED, camera=True) == root
+    return LeRobotDataset(root)
+
+
+def test_dataset_meta_and_features(dataset):
+    env = PushBarrierEnv()
+    assert dataset.num_episodes == 2 and dataset.fps == 10
+    assert dataset.info["robot_type"] == "push_barrier"
+    assert dataset.features["observation.state"]["names"] == env.state_names
+    assert dataset.features["action"]["names"] == env.action_names
+    assert dataset.features["observation.predicates"]["names"] == env.predicate_names
+    assert dataset.features["skill_index"]["dtype"] == "int64"
+    assert dataset.features["skill_index"]["names"] == list(SKILLS)
+    assert dataset.features[CAMERA_KEY]["shape"] == [96, 96, 3]
+    assert dataset.tasks_of(0) == [TASK]
+    lengths = [len(dataset.episode(i)["action"]) for i in range(2)]
+    assert sum(lengths) == dataset.num_frames and min(lengths) > 100
+
+
+def test_episodes_match_a_replay_of_their_seed(dataset):
+    """Episode k is attempt k (both succeed): replaying seed SEED + k reproduces it exactly."""
+    env = gym.make("PACTS/PushBarrier-v0")
+    for k in range(2):
+        frames = demonstration(env, PushBarrierExpert(seed=SEED + k), seed=SEED + k)
+        episode = dataset.episode(k)
+        np.testing.assert_array_equal(episode["observation.state"], frames["observation.state"])
+        np.testing.assert_array_equal(episode["action"], frames["action"])
+
+
+def test_dense_predicates_and_skill_labels(dataset):
+    for k in range(2):
+        ep = dataset.episode(k)
+        pred = ep["observation.predicates"]
+        skill = ep["skill_index"].reshape(-1)
+        assert set(np.unique(pred)) <= {0.0, 1.0}
+        assert not pred[0].any() and pred[-1].all()  # nothing holds at the start, all at the end
+        np.testing.assert_array_equal(pred[:, 0], ep["observation.state"][:, -1])  # barrier flag
+        opened = int(np.argmax(pred[:, 0]))
+        assert (skill[:opened] == SKILLS.index("open_barrier")).all()
+        aligns = skill[opened:]
+        assert set(np.unique(aligns)) == {SKILLS.index("align_t"), SKILLS.index("align_l")}
+        assert np.count_nonzero(np.diff(aligns)) == 1  # one block, then the other
+        first_aligned = 3 if aligns[0] == SKILLS.index("align_t") else 4
+        switch = opened + int(np.argmax(aligns != aligns[0]))
+        assert pred[switch, first_aligned] == 1.0
+
+
+def test_video_frames_are_the_pixel_observations(dataset):
+    ep = dataset.episode(0)
+    video = dataset.frames(0, CAMERA_KEY)
+    assert video.shape == (len(ep["action"]), 96, 96, 3) and video.dtype == np.uint8
+    env = PushBarrierEnv(obs_type="pixels_state")
+    obs, _ = env.reset(seed=SEED)
+    # h264 at crf 23 is lossy: a mean error of a few grey levels, far below the scene's contrast
+    assert np.abs(video[0].astype(int) - obs["pixels"].astype(int)).mean() < 4.0
+    assert np.abs(video[0].astype(int) - video[-1].astype(int)).mean() > 4.0  # the scene changed
+
+
+def test_recorder_refuses_bad_arguments(tmp_path):
+    (tmp_path / "taken").mkdir()
+    with pytest.raises(FileExistsError, match="taken"):
+        record_push_barrier(tmp_path / "taken", episodes=1, seed=0, camera=False)
+    with pytest.raises(ValueError, match="episodes"):
+        record_push_barrier(tmp_path / "new", episodes=0, seed=0, camera=False)
