@@ -16,6 +16,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -110,8 +111,14 @@ def child_ours(mode: str) -> None:
         node.create_service(Trigger, "/bench/trigger", answer)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin)  # as rclpy.spin(node) would
+    spinner.start()
     print(READY, flush=True)
-    _serve(lambda: executor.spin_once(timeout_sec=0.05), state)
+    sys.stdin.readline()  # the parent closes stdin when done
+    _drain(lambda: time.sleep(0.05), state)
+    executor.shutdown()
+    spinner.join()
+    print(DONE + " " + json.dumps(state), flush=True)
     context.shutdown()
 
 
@@ -165,11 +172,16 @@ def _serve(step, state) -> None:
         step()
         if select.select([sys.stdin], [], [], 0)[0] and not sys.stdin.readline():
             break
+    _drain(step, state)
+    print(DONE + " " + json.dumps(state), flush=True)
+
+
+def _drain(step, state) -> None:
+    """Keep stepping until the count stops growing (each step takes up to 50 ms)."""
     idle, count = 0, state["count"]
-    while idle < 5:  # each step waits up to 50 ms for data
+    while idle < 5:
         step()
         idle, count = (idle + 1, count) if state["count"] == count else (0, state["count"])
-    print(DONE + " " + json.dumps(state), flush=True)
 
 
 # ---- parent side ----------------------------------------------------------------------------

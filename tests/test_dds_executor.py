@@ -74,6 +74,23 @@ def test_publish_subscribe_and_timer_in_one_executor(context, node):
     assert 0.005 < np.median(gaps) < 0.06  # 20 ms period; loose: 2 shared cores
 
 
+def test_spin_once_runs_exactly_one_callback(context, node):
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    received = []
+    node.create_subscription(String, "/one_at_a_time", lambda m: received.append(m.data), 10)
+    publisher = node.create_publisher(String, "/one_at_a_time", 10)
+    assert wait_until(lambda: publisher.get_subscription_count() == 1)
+    for i in range(3):
+        publisher.publish(String(data=f"m{i}"))
+    time.sleep(0.2)  # all three are waiting in the reader
+    while not received:
+        executor.spin_once(timeout_sec=0.1)
+    assert received == ["m0"]
+    assert spin_for(executor, lambda: len(received) == 3)
+    assert received == ["m0", "m1", "m2"]
+
+
 def test_remaps_and_node_relative_names(context):
     node = Node("pack_red", namespace="skills", context=context, start_parameter_services=False)
     try:

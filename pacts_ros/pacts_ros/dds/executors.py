@@ -33,6 +33,8 @@ if TYPE_CHECKING:
 WAKE_KEY = 1
 # Signal handlers run only between bytecodes: never block in C for longer than this.
 MAX_WAIT_NS = 200_000_000
+# spin() runs up to this many queued callbacks of one entity before the next one's turn.
+SPIN_BURST = 32
 
 
 class ExternalShutdownException(Exception):
@@ -124,7 +126,12 @@ class Executor:
     # ---- spinning ----------------------------------------------------------------------
     def spin(self) -> None:
         while self._context.ok() and not self._is_shutdown:
-            self.spin_once()
+            try:
+                work = self._next_work(None)
+            except ShutdownException:
+                return
+            if work is not None:
+                self._execute(work, burst=SPIN_BURST)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         try:
@@ -191,13 +198,18 @@ class Executor:
         with self._lock:
             return self._ready.popleft() if self._ready else None
 
-    def _execute(self, waitable: Waitable) -> None:
+    def _execute(self, waitable: Waitable, burst: int = 1) -> None:
+        """Run up to `burst` queued callbacks of one entity (spin_once runs exactly one)."""
         with self._lock:
             waitable.queued = False
         if waitable.destroyed:
             return
         try:
             waitable.execute_one(self)
+            for _ in range(burst - 1):
+                if not waitable.pending or waitable.destroyed:
+                    break
+                waitable.execute_one(self)
         except DDSException:
             if not waitable.destroyed:
                 raise  # a destroyed entity's last reply has nowhere to go
