@@ -45,10 +45,6 @@ class ShutdownException(Exception):
     """This executor was shut down while spinning."""
 
 
-class TimeoutException(Exception):
-    pass
-
-
 class _TaskStep(Waitable):
     """A parked coroutine that may continue."""
 

@@ -205,12 +205,6 @@ class GraphCache:
                 found[service].add(endpoint.ros_type)
         return dict(found)
 
-    def node_of(self, gid: bytes) -> NodeEntities | None:
-        for node in self.nodes():
-            if gid in node.readers or gid in node.writers:
-                return node
-        return None
-
     def close(self) -> None:
         for reader in (self._participants, self._publications, self._subscriptions,
                        self._discovery):
