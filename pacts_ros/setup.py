@@ -13,6 +13,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/launch", glob("launch/*.yaml")),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
+        # The domains and the shipped skill checkpoints live at the repository root.
+        *[("share/" + package_name + "/" + d[3:], glob(d + "/*.*"))
+          for d in glob("../pddl/*") + glob("../models/*/*")],
     ],
     install_requires=["setuptools"],
     zip_safe=True,

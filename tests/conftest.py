@@ -1,4 +1,5 @@
 import os
+import sys
 
 import pytest
 
@@ -9,10 +10,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 @pytest.fixture(autouse=True)
 def _torch_threads():
-    try:
-        import torch
-    except ImportError:
-        yield
-        return
-    torch.set_num_threads(1)
+    if "torch" in sys.modules:  # never import torch just for this: it costs seconds
+        sys.modules["torch"].set_num_threads(1)
     yield

@@ -1,0 +1,100 @@
+"""The robot stand-in without ROS: an environment that always runs at its control rate,
+executing the queued prefix of the last action chunk and otherwise holding its last command."""
+
+from collections import deque
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+
+ENV_IDS = {"cube_packing": "PACTS/CubePacking-v0", "push_barrier": "PACTS/PushBarrier-v0"}
+
+
+def hold_command(env_name: str, state: np.ndarray) -> np.ndarray:
+    """The command that keeps the robot where it is: gripper/agent at its position, gripper open."""
+    if env_name == "cube_packing":
+        return np.array([state[0], state[1], state[2], 0.0], dtype=np.float32)
+    return np.array(state[:2], dtype=np.float32)
+
+
+@dataclass
+class BridgeTick:
+    """What one control step produced."""
+
+    step: int
+    state: np.ndarray
+    predicates: np.ndarray
+    reward: float
+    image: np.ndarray | None
+
+
+class SimBridge:
+    """Owns the environment; `tick()` advances it one control step."""
+
+    def __init__(self, env_name: str, seed: int = 0, camera: bool = False,
+                 reset_options: dict | None = None):
+        if env_name not in ENV_IDS:
+            raise ValueError(f"unknown env {env_name!r}; expected one of {sorted(ENV_IDS)}")
+        self.env_name, self.seed, self.camera = env_name, seed, camera
+        self.reset_options = reset_options
+        self.env = gym.make(ENV_IDS[env_name], obs_type="pixels_state" if camera else "state")
+        self.unwrapped = self.env.unwrapped
+        self.queue: deque[np.ndarray] = deque()
+        self.episode = 0
+        self.reset()
+
+    @property
+    def state_names(self) -> list[str]:
+        return list(self.unwrapped.state_names)
+
+    @property
+    def predicate_names(self) -> list[str]:
+        return list(self.unwrapped.predicate_names)
+
+    @property
+    def control_hz(self) -> float:
+        return float(self.unwrapped.control_hz)
+
+    def reset(self) -> BridgeTick:
+        obs, info = self.env.reset(seed=self.seed + self.episode, options=self.reset_options)
+        self.episode += 1
+        self.steps = 0
+        self.queue.clear()
+        self._set_obs(obs, info, 0.0)
+        self.command = hold_command(self.env_name, self.state)
+        return self.last
+
+    def _set_obs(self, obs, info, reward: float) -> None:
+        self.state = np.asarray(obs["state"] if self.camera else obs, dtype=np.float32)
+        image = obs["pixels"] if self.camera else None
+        self.last = BridgeTick(self.steps, self.state, np.asarray(info["predicates"], bool),
+                               float(reward), image)
+
+    def apply_chunk(self, actions: np.ndarray, execute_steps: int) -> None:
+        """Replaces the queue with the first `execute_steps` actions of a chunk."""
+        dim = self.env.action_space.shape[0]
+        if actions.ndim != 2 or actions.shape[1] != dim:
+            raise ValueError(f"action chunk must be (horizon, {dim}) for {self.env_name}, "
+                             f"got {actions.shape}")
+        if not np.all(np.isfinite(actions)):
+            raise ValueError("action chunk contains NaN or infinity")
+        self.queue = deque(actions[: max(1, execute_steps)].astype(np.float32))
+
+    def tick(self) -> BridgeTick:
+        if self.queue:
+            self.command = self.queue.popleft()
+        obs, reward, _, _, info = self.env.step(self.command)
+        self.steps += 1
+        self._set_obs(obs, info, reward)
+        return self.last
+
+    def perturb(self, kind: str) -> tuple[bool, str]:
+        ok, message = self.unwrapped.perturb(kind)
+        if ok:
+            self.last.predicates = np.asarray(self.unwrapped.predicates(), bool)
+        return ok, message
+
+    def close(self) -> None:
+        self.env.close()

@@ -1,0 +1,90 @@
+"""sim_bridge_node: the simulator standing in for the robot on the ROS graph.
+
+    ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
+"""
+
+import sys
+
+import numpy as np
+
+from pacts_ros.backend import Node, qos_profile_sensor_data, rclpy
+from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
+from sim_bridge.bridge import SimBridge
+
+Observation = msg_type("pacts_interfaces/msg/Observation")
+PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
+ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
+Perturb = msg_type("pacts_interfaces/srv/Perturb")
+Image = msg_type("sensor_msgs/msg/Image")
+Trigger = msg_type("std_srvs/srv/Trigger")
+
+
+class SimBridgeNode(Node):
+    def __init__(self):
+        super().__init__("sim_bridge")
+        env = self.declare_parameter("env", "cube_packing").value
+        seed = self.declare_parameter("seed", 0).value
+        camera = self.declare_parameter("camera", False).value
+        rate = self.declare_parameter("rate_hz", 0.0).value
+        self.bridge = SimBridge(env, seed=seed, camera=camera)
+        self.observation_pub = self.create_publisher(Observation, "/observation", 10)
+        self.oracle_pub = self.create_publisher(PredicateState, "/oracle/predicates", 10)
+        self.image_pub = (self.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
+                          if camera else None)
+        self.create_subscription(ActionChunk, "/action", self.on_action, 10)
+        self.create_service(Trigger, "/sim_bridge/reset", self.on_reset)
+        self.create_service(Perturb, "/sim_bridge/perturb", self.on_perturb)
+        period = 1.0 / (rate if rate > 0 else self.bridge.control_hz)
+        self.create_timer(period, self.on_timer)
+        self.get_logger().info(f"{env} at {1.0 / period:.0f} Hz, seed {seed}, camera {camera}")
+
+    def on_action(self, msg) -> None:
+        try:
+            self.bridge.apply_chunk(action_chunk_array(msg), int(msg.execute_steps))
+        except (MessageValidationError, ValueError) as exc:
+            self.get_logger().error(f"ignored action chunk: {exc}")
+
+    def on_timer(self) -> None:
+        self.publish(self.bridge.tick())
+
+    def publish(self, tick) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self.observation_pub.publish(Observation(
+            header=header(stamp, "world"), state=tick.state.astype(np.float32),
+            state_names=self.bridge.state_names))
+        self.oracle_pub.publish(PredicateState(
+            header=header(stamp, "world"), names=self.bridge.predicate_names,
+            values=[bool(v) for v in tick.predicates]))
+        if self.image_pub is not None and tick.image is not None:
+            h, w = tick.image.shape[:2]
+            self.image_pub.publish(Image(header=header(stamp, "camera"), height=h, width=w,
+                                         encoding="rgb8", is_bigendian=0, step=w * 3,
+                                         data=np.ascontiguousarray(tick.image).reshape(-1)))
+
+    def on_reset(self, request, response):
+        self.bridge.reset()
+        response.success, response.message = True, f"reset (episode {self.bridge.episode})"
+        return response
+
+    def on_perturb(self, request, response):
+        response.success, response.message = self.bridge.perturb(request.kind)
+        log = self.get_logger().info if response.success else self.get_logger().warn
+        log(f"perturb {request.kind!r}: {response.message}")
+        return response
+
+
+def header(stamp, frame_id: str):
+    return msg_type("std_msgs/msg/Header")(stamp=stamp, frame_id=frame_id)
+
+
+def main(args=None):
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = SimBridgeNode()
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.bridge.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
