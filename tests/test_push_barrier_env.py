@@ -125,15 +125,15 @@ def test_closed_gate_stops_blocks_and_open_gap_lets_them_through(env):
 
 def test_touching_the_button_opens_the_barrier(env):
     cx, cy = env.layout.button_center
-    obs = None
-    for _ in range(30):
+    edge = cx + env.layout.button_half  # the pad's right edge
+    radius = env.layout.agent_radius
+    for gap, opens in ((radius + 1.0, False), (radius - 1.0, True)):
+        env.reset(seed=0)
+        env.world.set_agent((edge + gap, cy))  # the disc clears the pad by 1 px / overlaps 1 px
+        obs, *_ = env.step(np.array([edge + gap, cy], np.float32))  # stay put
+        assert holds(env, "(barrier_open)") is opens and obs[-1] == float(opens)
+    for _ in range(20):  # driving onto the pad from the start opens it too
         obs, *_ = env.step(np.array([cx, cy], np.float32))
-        if obs[-1] == 1.0:
-            break
-    assert obs[-1] == 1.0 and holds(env, "(barrier_open)")
-    # opened as soon as the agent's disc overlapped the pad, not only at its centre
-    edge = np.hypot(*(obs[:2] - (cx, cy)))
-    assert edge > env.layout.button_half
     env.step(np.array([200.0, 256.0], np.float32))  # leaving the button keeps it open
     assert holds(env, "(barrier_open)")
 
@@ -162,6 +162,27 @@ def test_oracle_and_reward_on_constructed_states(env):
     _, reward, terminated, _, info = env.step(env.world.agent_position.astype(np.float32))
     assert reward == 1.0 and terminated and info["success"]
     assert info["predicates"][1:].all()
+
+
+def test_hard_pushes_cannot_squeeze_blocks_through_the_closed_gate(env):
+    """An agent driven at full speed through a block into the barrier (the target 400 px past
+    it) is stopped once the block sinks MAX_PENETRATION into the wall."""
+    rng = np.random.default_rng(1)
+    deepest = 0.0
+    for trial in range(6):
+        env.reset(seed=trial)
+        name = ("t", "l")[trial % 2]
+        c = env.world.block_pose(name)[:2]
+        aim = np.array([256.0, rng.uniform(60.0, 452.0)])
+        u = (aim - c) / np.linalg.norm(aim - c)
+        for _ in range(10):
+            env.step((c - 80.0 * u).astype(np.float32))  # behind the block
+        for _ in range(30):
+            env.step(np.clip(c + 400.0 * u, 0.0, 512.0).astype(np.float32))
+            deepest = max(deepest, env.world.block_vertices(name)[:, 0].max() - 248.0)
+        assert not holds(env, f"(through {name})") and not holds(env, "(barrier_open)")
+    # 2 px allowed, plus up to 1 px that the solver's own overlap adds within a substep
+    assert 0.0 < deepest < 3.0
 
 
 def test_through_means_wholly_past_the_barrier(env):

@@ -34,10 +34,6 @@ class BlockShape:
     color: tuple[int, int, int]
 
     @property
-    def outline_xy(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.outline[:, 0], self.outline[:, 1]
-
-    @property
     def area(self) -> float:
         x, y = self.outline[:, 0], self.outline[:, 1]
         return float(abs((x * np.roll(y, -1) - np.roll(x, -1) * y).sum()) / 2.0)
@@ -100,10 +96,15 @@ class PushBarrierLayout:
     block_mass: float = 1.0
     k_p: float = 100.0  # Push-T's PD gains on the agent's acceleration
     k_v: float = 20.0
+    # Push-T's agent has no speed limit; this one has, so that no ram can carry a block through
+    # the 16 px barrier within one substep (3 px per 10 ms substep; the expert needs 2).
+    agent_max_speed: float = 300.0  # px/s
     dt: float = 0.01  # 100 Hz physics
     substeps: int = 10  # 10 Hz control
 
     def __post_init__(self):
+        if self.agent_max_speed <= 0:
+            raise ValueError(f"agent_max_speed must be positive, got {self.agent_max_speed}")
         if self.size <= 0 or self.dt <= 0 or self.substeps < 1:
             raise ValueError(
                 f"size, dt and substeps must be positive: {self.size}, {self.dt}, {self.substeps}"

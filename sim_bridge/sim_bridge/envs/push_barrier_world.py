@@ -5,7 +5,8 @@ target each 10 ms substep; no gravity; space damping 0, which in pymunk zeroes e
 body's velocity each step, so blocks move only while pushed (quasi-static pushing). Push-T sets
 friction on bodies, which pymunk ignores, so its contacts are frictionless; here shape friction
 is 0 explicitly. The agent is kinematic, so it passes over static walls and the barrier: the
-barrier stops blocks, not the pusher.
+barrier stops blocks, not the pusher; but it cannot press a block into a wall deeper than
+MAX_PENETRATION (a pymunk 7 `on_collision` callback watches block-wall contacts).
 """
 
 import math
@@ -16,6 +17,11 @@ import pymunk
 import shapely
 
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout, make_block_shapes
+
+BLOCK_TYPE, STATIC_TYPE = 1, 2  # pymunk collision types
+# px a block may sink into a wall before the kinematic agent is held back: without this limit
+# an infinitely strong pusher can squeeze a block through the closed gate.
+MAX_PENETRATION = 2.0
 
 
 @dataclass(frozen=True)
@@ -50,13 +56,21 @@ class PushBarrierWorld:
             pymunk.Poly(static, rect(bx0, 0.0, bx1, gy0)),
             pymunk.Poly(static, rect(bx0, gy1, bx1, layout.size)),
         ]
-        for wall in walls:
-            wall.friction = 0.0
-        self.space.add(*walls)
         self.gate = pymunk.Poly(static, rect(bx0, gy0, bx1, gy1))
-        self.gate.friction = 0.0
-        self.space.add(self.gate)
+        for wall in [*walls, self.gate]:
+            wall.friction = 0.0
+            wall.collision_type = STATIC_TYPE
+        self.space.add(*walls, self.gate)
         self._open = False
+        self._squeezed = False
+        self._wall_contacts = 0
+        self.space.on_collision(
+            BLOCK_TYPE,
+            STATIC_TYPE,
+            begin=self._note_touch,
+            post_solve=self._note_squeeze,
+            separate=self._note_parting,
+        )
 
         self.blocks: dict[str, pymunk.Body] = {}
         for name in BLOCK_NAMES:
@@ -70,6 +84,7 @@ class PushBarrierWorld:
             polys = [pymunk.Poly(body, p.tolist()) for p in shape.pieces]
             for poly in polys:
                 poly.friction = 0.0
+                poly.collision_type = BLOCK_TYPE
             self.space.add(body, *polys)
             self.blocks[name] = body
 
@@ -148,7 +163,7 @@ class PushBarrierWorld:
     def step(self, target) -> None:
         """One control step: `substeps` physics steps of the PD-driven agent toward `target`."""
         lay = self.layout
-        kp, kv, dt = lay.k_p, lay.k_v, lay.dt
+        kp, kv, dt, vmax = lay.k_p, lay.k_v, lay.dt, lay.agent_max_speed
         tx, ty = float(target[0]), float(target[1])
         agent, space = self.agent, self.space
         # Plain property access: pymunk's guarded setattr costs as much as a physics step.
@@ -157,10 +172,48 @@ class PushBarrierWorld:
             px, py = _get_position(agent)
             vx += (kp * (tx - px) - kv * vx) * dt
             vy += (kp * (ty - py) - kv * vy) * dt
+            speed = math.hypot(vx, vy)
+            if speed > vmax:
+                vx, vy = vx * vmax / speed, vy * vmax / speed
             _set_velocity(agent, (vx, vy))  # a kinematic body keeps exactly this velocity
+            # Only while a block touches a wall can a push squeeze it: keep what to go back to.
+            before = self._block_positions() if self._wall_contacts else None
             space.step(dt)
+            if self._squeezed:
+                # The agent pressed a block into a wall: undo the substep and stop the agent
+                # there, as a finger meeting a block that cannot give way would be stopped.
+                self._squeezed = False
+                if before is not None:
+                    self._put_blocks(before)
+                else:  # first contact this substep: stop the blocks from sinking further
+                    self._put_blocks(self._block_positions())
+                _set_position(agent, (px, py))
+                vx = vy = 0.0
+                _set_velocity(agent, (0.0, 0.0))
             if not self._open and self._touches_button(*_get_position(agent)):
                 self.open_barrier()
+
+    def _block_positions(self) -> list[tuple[pymunk.Body, tuple[float, float], float]]:
+        return [(body, _get_position(body), body.angle) for body in self.blocks.values()]
+
+    @staticmethod
+    def _put_blocks(saved) -> None:
+        for body, position, angle in saved:
+            _set_position(body, position)
+            body.angle = angle
+            _set_velocity(body, (0.0, 0.0))
+            body.angular_velocity = 0.0
+
+    def _note_touch(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        self._wall_contacts += 1
+
+    def _note_parting(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        self._wall_contacts -= 1
+
+    def _note_squeeze(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """Collision callback (block vs. static geometry): flag a block pressed into a wall."""
+        if any(p.distance < -MAX_PENETRATION for p in arbiter.contact_point_set.points):
+            self._squeezed = True
 
     # ---- geometry (the oracle's building blocks) -----------------------------------------
     def block_polygon(self, name: str, pose=None) -> shapely.Polygon:
@@ -174,8 +227,9 @@ class PushBarrierWorld:
         else:
             x, y, a = pose
         c, s = math.cos(a), math.sin(a)
-        ox, oy = self.shapes[name].outline_xy
-        return np.column_stack((ox * c - oy * s + x, ox * s + oy * c + y))
+        out = self.shapes[name].outline @ np.array(((c, s), (-s, c)))
+        out += (x, y)
+        return out
 
     def coverage(self, name: str, pose=None) -> float:
         """Fraction of the goal polygon covered by the block (Push-T's success measure)."""
@@ -200,6 +254,7 @@ class PushBarrierWorld:
 
 
 _get_position = pymunk.Body.position.fget
+_set_position = pymunk.Body.position.fset
 _get_velocity = pymunk.Body.velocity.fget
 _set_velocity = pymunk.Body.velocity.fset
 
