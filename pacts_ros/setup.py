@@ -28,6 +28,7 @@ setup(
             "pacts-ros = pacts_ros.cli:main",
             "skill_node = pacts_ros.nodes.skill_node:main",
             "planner_node = pacts_ros.nodes.planner_node:main",
+            "pacts-demo = pacts_ros.demo:main",
         ],
         "pacts.commands": ["compose-eval = pacts_ros.compose_eval:register"],
     },

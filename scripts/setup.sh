@@ -8,6 +8,9 @@ stamp=.venv/.pacts-installed
 if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ -n "$(find pacts_core sim_bridge pacts_ros -name setup.py -newer "$stamp")" ]; then
   .venv/bin/python -m pip install -q --upgrade pip
   .venv/bin/python -m pip install -q -r requirements.txt
-  .venv/bin/python -m pip install -q --no-deps -e ./pacts_core -e ./sim_bridge -e ./pacts_ros
+  # "compat" editables are plain path entries, so the repo-root folders of the same names
+  # (pacts_core/, pacts_ros/, sim_bridge/) never shadow the packages when run from the root.
+  .venv/bin/python -m pip install -q --no-deps --config-settings editable_mode=compat \
+    -e ./pacts_core -e ./sim_bridge -e ./pacts_ros
   touch "$stamp"
 fi

@@ -42,6 +42,8 @@ class SkillNode(Node):
         if policy.predicate_names == [] or policy.config.approach not in ("pacts",):
             raise ValueError(f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
                              "skill_node runs PACTS skills (actions and beliefs)")
+        for _ in range(3):  # TorchScript optimises on its first calls: pay that before any goal
+            policy.sample(np.zeros((policy.n_obs_steps, policy.state_dim), np.float32))
         self.runner = SkillRunner(policy, execute_steps=execute_steps)
         self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
         self.beliefs_pub = self.create_publisher(PredicateBeliefs, "~/beliefs", 10)

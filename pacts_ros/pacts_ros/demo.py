@@ -1,0 +1,147 @@
+"""The main job: the composed cube-packing demo over the ROS graph.
+
+Brings the stack up (sim_bridge_node, four skill nodes, planner_node), asks /planner/set_goal
+for a goal no demonstration shows, unpacks a cube once the planner has packed it, shows the
+progress, and leaves a rerun .rrd and a rosbag2 MCAP of the run.
+
+    pacts-demo [--goal "(and (packed red) (packed yellow))"] [--perturb "unpack red"]
+"""
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from pacts_ros.paths import shared_file
+
+SCENARIOS = {
+    "cube_packing": dict(
+        launch="launch/cube_packing.launch.yaml",
+        skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
+        goal="(and (packed red) (packed yellow))", perturb="unpack red",
+        perturb_when="(packed red)", perturbed_atom="(packed red) -> false"),
+    "push_barrier": dict(
+        launch="launch/push_barrier.launch.yaml", skills=["open_barrier", "align_t", "align_l"],
+        goal="(aligned t)", perturb="close_barrier", perturb_when="(barrier_open)",
+        perturbed_atom="(barrier_open) -> false"),
+}
+BAG_TOPICS = ["/observation", "/action", "/oracle/predicates", "/planner/status",
+              "/planner/symbolic_state", "/diagnostics"]
+
+
+def goal_atoms(goal: str) -> list[str]:
+    """The positive atoms of a conjunctive goal, e.g. ['(packed red)', '(packed yellow)']."""
+    return [f"({a.strip()})" for a in re.findall(r"\(\s*((?!and\b|not\b)[^()]+)\)", goal)]
+
+
+def start_stack(launch: str, arguments: list[str], log: Path) -> subprocess.Popen:
+    cmd = [sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(shared_file(launch)), *arguments]
+    return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def stop_stack(stack: subprocess.Popen, timeout: float = 30.0) -> int:
+    if stack.poll() is None:
+        stack.send_signal(signal.SIGINT)
+        try:
+            stack.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(stack.pid, signal.SIGKILL)
+            stack.wait()
+    return stack.returncode
+
+
+def progress_line(client, run) -> str:
+    status = client.status
+    from pacts_ros.graph_client import STATE_NAMES
+
+    plan = " ".join(status.plan) if status is not None else ""
+    step = f"{min(status.step + 1, len(status.plan))}/{len(status.plan)}" if status and status.plan else "-"
+    return (f"[{client.now():6.1f} s] {STATE_NAMES.get(run.state, run.state):<9} step {step:<5} "
+            f"skill {status.active_skill or '-':<12} replans {run.replans}  plan: {plan}  | {run.message}")
+
+
+def run_demo(scenario: dict, goal: str, perturb: str | None, out: Path, timeout: float,
+             seed: int, record: bool = True, launch_args: list[str] = ()) -> dict:
+    from pacts_ros.backend import rclpy
+    from pacts_ros.graph_client import GraphClient
+    from pacts_ros.recording import RunRecording
+
+    out.mkdir(parents=True, exist_ok=True)
+    bag_path = out / "bag"
+    if bag_path.exists():
+        import shutil
+
+        shutil.rmtree(bag_path)
+    stack = start_stack(scenario["launch"], [f"seed:={seed}", *launch_args], out / "launch.log")
+    print(f"stack starting (log: {out / 'launch.log'})", flush=True)
+    rclpy.init()
+    recording = RunRecording(out / "run.rrd", "pacts_demo") if record else None
+    client = GraphClient(scenario["skills"], recording=recording,
+                         bag_path=str(bag_path) if record else None, bag_topics=BAG_TOPICS)
+    result: dict = {}
+    try:
+        client.wait_until_ready(timeout=180.0)
+        print(f"stack ready after {client.now():.1f} s", flush=True)
+        run = client.set_goal(goal)
+        print(f"goal {goal}: {'accepted' if run.accepted else 'refused'}; plan {run.plan}; "
+              f"{run.message}", flush=True)
+        last_line, perturbed = "", perturb is None
+        deadline = time.monotonic() + timeout
+        while run.accepted and run.ended_at is None and time.monotonic() < deadline:
+            if not perturbed and client.oracle.get(scenario["perturb_when"]):
+                ok, message = client.perturb(perturb)
+                print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
+                perturbed = ok
+            line = progress_line(client, run)
+            if line.split("]", 1)[1] != last_line:
+                print(line, flush=True)
+                last_line = line.split("]", 1)[1]
+            time.sleep(0.1)
+        result = run.summary()
+        result["perturbation_seen"] = run.saw_after_perturbation(scenario["perturbed_atom"])
+        end = run.ended_at or time.monotonic()
+        result["skill_rate_hz"] = round(client.skill_rate_hz(run.first_action_at or end, end), 1)
+        result["oracle_at_end"] = sorted(a for a, v in client.oracle.items() if v)
+        result["goal_holds_in_oracle"] = all(client.oracle.get(a, False) for a in goal_atoms(goal))
+        if run.ended_at is None:
+            result["result"] = "TIMEOUT"
+    finally:
+        client.close()
+        if recording is not None:
+            recording.close()
+        rclpy.try_shutdown()
+        result["stack_exit_code"] = stop_stack(stack)
+    result["recordings"] = {"rerun": str(out / "run.rrd"), "bag": str(bag_path)} if record else {}
+    (out / "summary.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", choices=sorted(SCENARIOS), default="cube_packing")
+    parser.add_argument("--goal", help="PDDL goal (default: the scenario's)")
+    parser.add_argument("--perturb", help="perturbation once the goal's first atom holds "
+                                          "(default: the scenario's); 'none' to skip")
+    parser.add_argument("--out", type=Path, default=Path("outputs/demo"))
+    parser.add_argument("--timeout", type=float, default=240.0)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE",
+                        help="launch arguments, e.g. models:=path/to/checkpoints")
+    args = parser.parse_args(argv)
+    scenario = SCENARIOS[args.env]
+    perturb = args.perturb or scenario["perturb"]
+    result = run_demo(scenario, args.goal or scenario["goal"], None if perturb == "none" else perturb,
+                      args.out / args.env, args.timeout, args.seed, launch_args=args.launch_args)
+    print(json.dumps(result, indent=2))
+    ok = result.get("result") == "SUCCEEDED" and result.get("goal_holds_in_oracle")
+    return 0 if ok and result.get("stack_exit_code") == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
