@@ -67,6 +67,7 @@ class PlannerNode(Node):
         self.state_pub = self.create_publisher(PredicateState, "/planner/symbolic_state", 10)
         self.create_service(SetGoal, "/planner/set_goal", self.on_set_goal)
         self.create_service(Trigger, "/planner/cancel", self.on_cancel)
+        self.create_service(Trigger, "/planner/reset_state", self.on_reset_state)
         self.create_timer(1.0 / tick_hz, self.on_tick)
         self.publish_status("ready")
         self.get_logger().info(f"planner ready: {len(skills)} skills, engine {config.engine}, "
@@ -97,6 +98,14 @@ class PlannerNode(Node):
         response.success = self.executor_.cancel(now=time.monotonic())
         response.message = "canceled" if response.success else "nothing to cancel"
         self.flush(self.executor_.tick(time.monotonic()))
+        return response
+
+    def on_reset_state(self, request, response):
+        """Forget what was sensed: back to the problem's initial state (after a world reset)."""
+        self.executor_.cancel(now=time.monotonic())
+        self.executor_.reset_state(self.problem.initial_state)
+        self.flush(self.executor_.tick(time.monotonic()))
+        response.success, response.message = True, "symbolic state reset to the problem's init"
         return response
 
     def on_tick(self) -> None:

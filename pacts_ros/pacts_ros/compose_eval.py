@@ -1,0 +1,126 @@
+"""`pacts compose-eval`: zero-shot composition over the ROS graph, with and without perturbations.
+
+Every non-empty subset of the four cubes is a goal (no demonstration packs a subset alone);
+each runs through /planner/set_goal on one running stack, the simulator and the planner's
+symbolic state reset between goals. With perturbations, a goal cube is unpacked once packed.
+"""
+
+import argparse
+import itertools
+import json
+import random
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+COLORS = ("red", "green", "blue", "yellow")
+
+
+def all_goals() -> list[tuple[str, ...]]:
+    return [c for n in range(1, 5) for c in itertools.combinations(COLORS, n)]
+
+
+def goal_text(colors: tuple[str, ...]) -> str:
+    atoms = " ".join(f"(packed {c})" for c in colors)
+    return atoms if len(colors) == 1 else f"(and {atoms})"
+
+
+def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) -> dict:
+    from pacts_ros.graph_client import Trigger
+
+    client.reset_sim()
+    client.call(client.reset_state_client, Trigger.Request())
+    time.sleep(0.3)  # one oracle reading of the fresh scene
+    run = client.set_goal(goal_text(colors))
+    target = rng.choice(colors) if perturb else None
+    deadline = time.monotonic() + timeout
+    while run.accepted and run.ended_at is None and time.monotonic() < deadline:
+        if target is not None and client.oracle.get(f"(packed {target})"):
+            client.perturb(f"unpack {target}")
+            target = None
+        time.sleep(0.05)
+    summary = run.summary()
+    summary["goal_holds_in_oracle"] = all(client.oracle.get(f"(packed {c})") for c in colors)
+    summary["success"] = run.succeeded and summary["goal_holds_in_oracle"]
+    summary["cubes"] = len(colors)
+    summary["perturbed"] = perturb
+    summary["perturbation_seen"] = (run.saw_after_perturbation("-> false")
+                                    if run.perturbations else None)
+    summary["timed_out"] = run.ended_at is None
+    if run.ended_at is None:
+        client.call(client.cancel_client, Trigger.Request())
+    return summary
+
+
+def report(rows: list[dict], seeds: int, wall_s: float) -> str:
+    lines = ["# Zero-shot composition over the ROS graph (cube packing)", "",
+             f"All 15 non-empty cube subsets x {seeds} seed(s), each goal sent to "
+             "/planner/set_goal of one running stack (sim_bridge_node, four skill nodes, "
+             f"planner_node); {len(rows)} goals in {wall_s / 60:.1f} min. Success = the planner "
+             "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
+             "", "| condition | goals | success | mean replans | mean time (s) | goal -> first action (ms, median) |",
+             "|---|---|---|---|---|---|"]
+    for perturbed in (False, True):
+        part = [r for r in rows if r["perturbed"] == perturbed]
+        if not part:
+            continue
+        success = np.mean([r["success"] for r in part])
+        firsts = [r["goal_to_first_action_ms"] for r in part if r["goal_to_first_action_ms"]]
+        lines.append(f"| {'with perturbation' if perturbed else 'no perturbation'} | {len(part)} | "
+                     f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
+                     f"{np.mean([r['seconds'] for r in part]):.1f} | "
+                     f"{np.median(firsts) if firsts else float('nan'):.0f} |")
+    lines += ["", "| goal | perturbed | result | replans | seconds |", "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| `{r['goal']}` | {'yes' if r['perturbed'] else 'no'} | "
+                     f"{'ok' if r['success'] else r['result'] + ': ' + r['message'][:80]} | "
+                     f"{r['replans']} | {r['seconds']} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_compose_eval(args: argparse.Namespace) -> int:
+    from pacts_ros.backend import rclpy
+    from pacts_ros.demo import SCENARIOS, start_stack, stop_stack
+    from pacts_ros.graph_client import GraphClient, Trigger
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    scenario = SCENARIOS["cube_packing"]
+    stack = start_stack(scenario["launch"], ["camera:=false", *args.launch_args], out / "launch.log")
+    rclpy.init()
+    client = GraphClient(scenario["skills"])
+    client.reset_state_client = client.create_client(Trigger, "/planner/reset_state")
+    rows: list[dict] = []
+    start = time.monotonic()
+    try:
+        client.wait_until_ready(timeout=240.0)
+        goals = all_goals()[: args.limit] if args.limit else all_goals()
+        conditions = [False, True] if args.perturb == "both" else [args.perturb == "yes"]
+        jobs = [(g, p, s) for s in range(args.seeds) for p in conditions for g in goals]
+        rng = random.Random(args.seed)
+        for colors, perturb, _ in tqdm(jobs, desc="compose-eval"):
+            rows.append(run_goal(client, colors, perturb, rng, args.timeout))
+            (out / "results.json").write_text(json.dumps(rows, indent=2))
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+        exit_code = stop_stack(stack)
+    text = report(rows, args.seeds, time.monotonic() - start)
+    text += f"\nStack shut down with exit code {exit_code}.\n"
+    (out / "report.md").write_text(text)
+    print(text)
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("compose-eval", help="composition success over the ROS graph")
+    parser.add_argument("--out", default="outputs/compose_eval")
+    parser.add_argument("--seeds", type=int, default=1, help="repetitions of the 15 goals")
+    parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
+    parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both")
+    parser.add_argument("--timeout", type=float, default=90.0, help="seconds per goal")
+    parser.add_argument("--limit", type=int, default=0, help="only the first N goals (smoke runs)")
+    parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE")
+    parser.set_defaults(func=run_compose_eval)
