@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 import torch
-
 from pacts_core.data.normalize import MinMaxNormalizer
 from pacts_core.inference import SkillPolicy
 from pacts_core.models.configs import (
@@ -28,9 +27,14 @@ STATE_DIM, ACTION_DIM, PREDICATES = 24, 4, tuple(f"(p{i})" for i in range(9))  #
 
 
 def skill_policy(backbone, objective, compile_mode):
-    config = PactsConfig(horizon=16, action_dim=ACTION_DIM, predicate_names=PREDICATES,
-                         observation=ObservationConfig(state_dim=STATE_DIM), backbone=backbone,
-                         objective=objective)
+    config = PactsConfig(
+        horizon=16,
+        action_dim=ACTION_DIM,
+        predicate_names=PREDICATES,
+        observation=ObservationConfig(state_dim=STATE_DIM),
+        backbone=backbone,
+        objective=objective,
+    )
     unit = MinMaxNormalizer(-np.ones(STATE_DIM), np.ones(STATE_DIM))
     action = MinMaxNormalizer(-np.ones(ACTION_DIM), np.ones(ACTION_DIM))
     policy = SkillPolicy(make_policy(config), unit, action, {"skill": "bench"})
@@ -54,9 +58,11 @@ def latency_ms(policy, repeats):
 def train_throughput(config, batch_size=256, steps=5):
     policy = make_policy(config)
     optimizer = torch.optim.AdamW(policy.parameters(), lr=1e-4)
-    batch = {"state": torch.randn(batch_size, 2, STATE_DIM),
-             "action": torch.rand(batch_size, 16, ACTION_DIM) * 2 - 1,
-             "predicates": torch.randint(0, 2, (batch_size, 16, len(PREDICATES))).float()}
+    batch = {
+        "state": torch.randn(batch_size, 2, STATE_DIM),
+        "action": torch.rand(batch_size, 16, ACTION_DIM) * 2 - 1,
+        "predicates": torch.randint(0, 2, (batch_size, 16, len(PREDICATES))).float(),
+    }
     policy.compute_loss(batch)[0].backward()
     start = time.perf_counter()
     for _ in range(steps):
@@ -79,24 +85,50 @@ def main():
     rows = []
     baseline_policy, baseline_config = skill_policy(
         UnetConfig(down_dims=(256, 512, 1024), diffusion_step_embed_dim=256),
-        DDPMConfig(num_train_steps=100, num_inference_steps=100, sampler="ddpm"), None)
+        DDPMConfig(num_train_steps=100, num_inference_steps=100, sampler="ddpm"),
+        None,
+    )
     baseline = latency_ms(baseline_policy, max(3, args.repeats // 10))
-    rows.append(("Diffusion Policy default: UNet [256,512,1024], DDPM 100 (eager)", baseline,
-                 train_throughput(baseline_config, steps=2)))
+    rows.append(
+        (
+            "Diffusion Policy default: UNet [256,512,1024], DDPM 100 (eager)",
+            baseline,
+            train_throughput(baseline_config, steps=2),
+        )
+    )
     for name, backbone in deploy.items():
-        for objective in (DDPMConfig(num_inference_steps=steps), CFMConfig(num_inference_steps=steps)):
+        for objective in (
+            DDPMConfig(num_inference_steps=steps),
+            CFMConfig(num_inference_steps=steps),
+        ):
             for compile_mode in (None, "trace"):
                 policy, config = skill_policy(backbone, objective, compile_mode)
                 label = f"PACTS {name}, {objective.kind} {steps} steps ({compile_mode or 'eager'})"
-                rows.append((label, latency_ms(policy, args.repeats),
-                             train_throughput(config) if compile_mode is None else float("nan")))
+                rows.append(
+                    (
+                        label,
+                        latency_ms(policy, args.repeats),
+                        train_throughput(config) if compile_mode is None else float("nan"),
+                    )
+                )
     print(f"{'config':<70} {'median ms':>10} {'speed-up':>9} {'train samples/s':>16}")
     for label, ms, throughput in rows:
         print(f"{label:<70} {ms:>10.1f} {baseline / ms:>8.0f}x {throughput:>16.0f}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump([{"config": r[0], "median_ms": r[1], "speedup": baseline / r[1],
-                        "train_samples_per_s": r[2]} for r in rows], f, indent=2)
+            json.dump(
+                [
+                    {
+                        "config": r[0],
+                        "median_ms": r[1],
+                        "speedup": baseline / r[1],
+                        "train_samples_per_s": r[2],
+                    }
+                    for r in rows
+                ],
+                f,
+                indent=2,
+            )
 
 
 if __name__ == "__main__":

@@ -11,10 +11,10 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.evaluation.skill_eval import evaluate_skill
 from pacts_core.inference import load_policy
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
 COLORS = ("red", "green", "blue", "yellow")
 
@@ -24,6 +24,7 @@ def start_options(color: str):
         rng = np.random.default_rng(seed)
         others = [c for c in COLORS if c != color]
         return {"packed": [c for c in others if rng.random() < 0.5]}
+
     return options
 
 
@@ -41,8 +42,15 @@ def main() -> int:
         policy = load_policy(args.models / f"pack_{color}", compile="trace")
         effects = {f"(packed {color})": True, "(gripper_empty)": True, f"(holding {color})": False}
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-        result = evaluate_skill("PACTS/CubePacking-v0", policy, effects, seeds, start_options(color),
-                                max_steps=args.max_steps, execute_steps=args.execute_steps)
+        result = evaluate_skill(
+            "PACTS/CubePacking-v0",
+            policy,
+            effects,
+            seeds,
+            start_options(color),
+            max_steps=args.max_steps,
+            execute_steps=args.execute_steps,
+        )
         print(json.dumps(result))
         results.append(result)
     if args.json:

@@ -12,12 +12,27 @@ TINY_BACKBONES = {
 
 
 def bimodal_source(n_episodes: int = 200, seed: int = 0) -> EpisodeSource:
-    return EpisodeSource(bimodal_episodes(n_episodes, seed), ["x", "y"], ["target_x", "target_y"],
-                         list(PREDICATES), ["reach"], 10.0)
+    return EpisodeSource(
+        bimodal_episodes(n_episodes, seed),
+        ["x", "y"],
+        ["target_x", "target_y"],
+        list(PREDICATES),
+        ["reach"],
+        10.0,
+    )
 
 
-def tiny_run(output, approach="pacts", backbone="unet", objective="ddpm", steps=20,
-             batch_size=32, lr=2e-3, checkpoint_every=10_000, seed=0) -> RunConfig:
+def tiny_run(
+    output,
+    approach="pacts",
+    backbone="unet",
+    objective="ddpm",
+    steps=20,
+    batch_size=32,
+    lr=2e-3,
+    checkpoint_every=10_000,
+    seed=0,
+) -> RunConfig:
     policy = {
         "horizon": 16,
         "observation": {"n_obs_steps": 2, "state_hidden_dims": [64], "state_feature_dim": 32},
@@ -26,10 +41,21 @@ def tiny_run(output, approach="pacts", backbone="unet", objective="ddpm", steps=
     }
     if approach in ("multitask", "predicate_only"):
         policy["head_hidden_dims"] = [64, 64]
-    return RunConfig(dataset="synthetic:bimodal", output=str(output), approach=approach, skill="reach",
-                     policy=policy,
-                     train=TrainConfig(steps=steps, batch_size=batch_size, lr=lr, warmup_steps=20,
-                                       checkpoint_every=checkpoint_every, seed=seed))
+    return RunConfig(
+        dataset="synthetic:bimodal",
+        output=str(output),
+        approach=approach,
+        skill="reach",
+        policy=policy,
+        train=TrainConfig(
+            steps=steps,
+            batch_size=batch_size,
+            lr=lr,
+            warmup_steps=20,
+            checkpoint_every=checkpoint_every,
+            seed=seed,
+        ),
+    )
 
 
 def tiny_trainer(output, source=None, **kwargs):

@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 import torch
-
 from pacts_core.checkpoint import CheckpointError
 from pacts_core.inference import ObservationError, load_policy
 from policy_fixtures import tiny_trainer
@@ -51,10 +50,13 @@ def test_resume_continues_the_same_run(tmp_path):
     resumed.resume(tmp_path / "split" / "last")
     assert resumed.step == 8
     resumed.fit()
-    for (name, a), b in zip(straight.policy.state_dict().items(),
-                            resumed.policy.state_dict().values(), strict=True):
+    for (name, a), b in zip(
+        straight.policy.state_dict().items(), resumed.policy.state_dict().values(), strict=True
+    ):
         assert torch.equal(a, b), name
-    for a, b in zip(straight.ema.state_dict().values(), resumed.ema.state_dict().values(), strict=True):
+    for a, b in zip(
+        straight.ema.state_dict().values(), resumed.ema.state_dict().values(), strict=True
+    ):
         assert torch.equal(a, b)
 
 
@@ -72,11 +74,14 @@ def test_missing_checkpoint_is_a_clear_error(tmp_path):
         load_policy(tmp_path / "nowhere")
 
 
-@pytest.mark.parametrize("damage,match", [
-    ("model.safetensors", "corrupt: .*model.safetensors"),
-    ("config.json", "corrupt: .*config.json"),
-    ("normalizer.safetensors", "corrupt: .*normalizer.safetensors"),
-])
+@pytest.mark.parametrize(
+    "damage,match",
+    [
+        ("model.safetensors", "corrupt: .*model.safetensors"),
+        ("config.json", "corrupt: .*config.json"),
+        ("normalizer.safetensors", "corrupt: .*normalizer.safetensors"),
+    ],
+)
 def test_corrupt_checkpoint_files_are_named(checkpoint, tmp_path, damage, match):
     import shutil
 
@@ -104,12 +109,15 @@ def test_missing_weights_and_mismatched_config_are_named(checkpoint, tmp_path):
         load_policy(wrong)
 
 
-@pytest.mark.parametrize("obs,match", [
-    (np.full((2, 2), np.nan, np.float32), "NaN"),
-    (np.zeros((3, 2), np.float32), r"shape \(2, 2\)"),
-    (np.zeros((2, 5), np.float32), r"shape \(2, 2\)"),
-    (np.zeros(4, np.float32), r"got \(4,\)"),
-])
+@pytest.mark.parametrize(
+    "obs,match",
+    [
+        (np.full((2, 2), np.nan, np.float32), "NaN"),
+        (np.zeros((3, 2), np.float32), r"shape \(2, 2\)"),
+        (np.zeros((2, 5), np.float32), r"shape \(2, 2\)"),
+        (np.zeros(4, np.float32), r"got \(4,\)"),
+    ],
+)
 def test_bad_observations_are_refused(checkpoint, obs, match):
     policy = load_policy(checkpoint)
     with pytest.raises(ObservationError, match=match):

@@ -9,7 +9,6 @@ Measured here (400 steps, batch 64; 200 samples), see the module docstring of th
 
 import numpy as np
 import pytest
-
 from pacts_core.data.synthetic import balanced_coherence, induced_mode
 from pacts_core.inference import SkillPolicy
 from policy_fixtures import bimodal_source, tiny_trainer
@@ -18,11 +17,22 @@ START = np.zeros((200, 2, 2), dtype=np.float32)  # 200 samples from the ambiguou
 
 
 def coherence_after_training(tmp_path, approach, backbone, objective):
-    trainer = tiny_trainer(tmp_path / approach, source=bimodal_source(200), approach=approach,
-                           backbone=backbone, objective=objective, steps=400, batch_size=64)
+    trainer = tiny_trainer(
+        tmp_path / approach,
+        source=bimodal_source(200),
+        approach=approach,
+        backbone=backbone,
+        objective=objective,
+        steps=400,
+        batch_size=64,
+    )
     trainer.fit()
-    policy = SkillPolicy(trainer.ema.module, trainer.normalizers["state"],
-                         trainer.normalizers["action"], trainer.metadata)
+    policy = SkillPolicy(
+        trainer.ema.module,
+        trainer.normalizers["state"],
+        trainer.normalizers["action"],
+        trainer.metadata,
+    )
     actions, beliefs = policy.sample(START, seed=0)
     return balanced_coherence(actions, beliefs), induced_mode(actions).mean()
 
@@ -30,7 +40,9 @@ def coherence_after_training(tmp_path, approach, backbone, objective):
 @pytest.mark.slow
 @pytest.mark.parametrize("objective", ["ddpm", "cfm"])
 @pytest.mark.parametrize("backbone", ["unet", "transformer"])
-def test_pacts_pairs_actions_and_beliefs_far_more_often_than_multitask(tmp_path, backbone, objective):
+def test_pacts_pairs_actions_and_beliefs_far_more_often_than_multitask(
+    tmp_path, backbone, objective
+):
     pacts, pacts_right = coherence_after_training(tmp_path, "pacts", backbone, objective)
     multitask, _ = coherence_after_training(tmp_path, "multitask", backbone, objective)
     print(f"coherence {backbone} {objective}: pacts {pacts:.3f} multitask {multitask:.3f}")

@@ -19,11 +19,30 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.mark.slow
 def test_composed_goal_is_reached_after_a_perturbation_and_the_graph_shuts_down(tmp_path):
     use_test_domain()
-    cmd = [sys.executable, "-P", "-m", "pacts_ros.demo", "--out", str(tmp_path),
-           "--goal", "(and (packed red) (packed yellow))", "--perturb", "unpack red",
-           "--timeout", "240", "--seed", "3"]
-    result = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=540,
-                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    cmd = [
+        sys.executable,
+        "-P",
+        "-m",
+        "pacts_ros.demo",
+        "--out",
+        str(tmp_path),
+        "--goal",
+        "(and (packed red) (packed yellow))",
+        "--perturb",
+        "unpack red",
+        "--timeout",
+        "240",
+        "--seed",
+        "3",
+    ]
+    result = subprocess.run(
+        cmd,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=540,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )
     summary_file = tmp_path / "cube_packing" / "summary.json"
     assert summary_file.exists(), result.stdout[-3000:] + result.stderr[-3000:]
     summary = json.loads(summary_file.read_text())

@@ -75,10 +75,10 @@ def test_parallel_rollouts_match_an_in_process_rollout(runs, pacts_result):
 
 def test_pair_and_report(runs, pacts_result):
     results = runs / "results"
-    code = main(["eval", "run", "--checkpoint", str(runs / "action_only" / "last"),
-                 "--beliefs-checkpoint", str(runs / "predicate_only" / "last"),
+    code = main(["eval", "run", "--row", "pair", str(runs / "action_only" / "last"),
+                 str(runs / "predicate_only" / "last"), "--out-dir", str(results),
                  "--env-module", "sim_bridge.envs", "--max-steps", str(MAX_STEPS), "--seeds", "2",
-                 "--workers", "0", "--out", str(results / "pair.json")])
+                 "--workers", "0"])
     assert code == 0
     pair = json.loads((results / "pair.json").read_text())
     assert pair["policy"]["label"] == "action_only+predicate_only"
@@ -107,5 +107,9 @@ def test_errors_name_the_problem(runs, capsys):
     code = main(["eval", "run", "--checkpoint", str(runs / "pacts" / "last"), "--env",
                  "Nowhere/Env-v0", "--out", "x.json"])
     assert code == 2 and "is not registered" in capsys.readouterr().err
+    code = main(["eval", "run", "--row", "a", str(runs / "pacts" / "last"), "--out", "x.json"])
+    assert code == 2 and "not both" in capsys.readouterr().err
+    code = main(["eval", "run", "--row", "a", str(runs / "pacts" / "last")])
+    assert code == 2 and "--row needs --out-dir" in capsys.readouterr().err
     code = main(["eval", "report", "--results", str(runs / "demos" / "meta"), "--out", "r.md"])
     assert code == 2 and "not a pacts-eval/1 result" in capsys.readouterr().err

@@ -4,7 +4,6 @@ import itertools
 
 import pytest
 import torch
-
 from pacts_core.models.configs import (
     APPROACHES,
     CFMConfig,
@@ -24,19 +23,27 @@ OBJECTIVES = [DDPMConfig(num_inference_steps=4), CFMConfig(num_inference_steps=4
 
 def make(approach, backbone, objective, **obs):
     config = APPROACHES[approach](
-        horizon=8, action_dim=3, predicate_names=("(a)", "(b)"),
+        horizon=8,
+        action_dim=3,
+        predicate_names=("(a)", "(b)"),
         observation=ObservationConfig(state_dim=5, n_obs_steps=2, state_hidden_dims=(32,), **obs),
-        backbone=backbone, objective=objective)
+        backbone=backbone,
+        objective=objective,
+    )
     return config, make_policy(config)
 
 
 def batch(b=4):
-    return {"state": torch.randn(b, 2, 5), "action": torch.rand(b, 8, 3) * 2 - 1,
-            "predicates": torch.randint(0, 2, (b, 8, 2)).float()}
+    return {
+        "state": torch.randn(b, 2, 5),
+        "action": torch.rand(b, 8, 3) * 2 - 1,
+        "predicates": torch.randint(0, 2, (b, 8, 2)).float(),
+    }
 
 
-@pytest.mark.parametrize("approach,backbone,objective",
-                         list(itertools.product(APPROACHES, BACKBONES, OBJECTIVES)))
+@pytest.mark.parametrize(
+    "approach,backbone,objective", list(itertools.product(APPROACHES, BACKBONES, OBJECTIVES))
+)
 def test_every_approach_trains_and_samples_with_the_right_shapes(approach, backbone, objective):
     torch.manual_seed(0)
     config, policy = make(approach, backbone, objective)
@@ -72,8 +79,14 @@ def test_image_encoder_crops_at_random_in_training_and_centre_in_eval():
 
 
 def test_image_policy_trains_on_camera_and_state():
-    config, policy = make("pacts", BACKBONES[0], OBJECTIVES[0], image_shape=(96, 96),
-                          crop_shape=(84, 84), image_feature_dim=16)
+    config, policy = make(
+        "pacts",
+        BACKBONES[0],
+        OBJECTIVES[0],
+        image_shape=(96, 96),
+        crop_shape=(84, 84),
+        image_feature_dim=16,
+    )
     data = {**batch(2), "images": torch.randint(0, 255, (2, 2, 96, 96, 3), dtype=torch.uint8)}
     loss, _ = policy.compute_loss(data)
     loss.backward()
@@ -81,10 +94,13 @@ def test_image_policy_trains_on_camera_and_state():
         policy.sample(batch(1))
 
 
-@pytest.mark.parametrize("bad,match", [
-    (dict(backbone=UnetConfig(down_dims=(32, 64, 128)), horizon=6), "divisible"),
-    (dict(horizon=0), "horizon must be > 0"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (dict(backbone=UnetConfig(down_dims=(32, 64, 128)), horizon=6), "divisible"),
+        (dict(horizon=0), "horizon must be > 0"),
+    ],
+)
 def test_invalid_policy_configs_are_refused(bad, match):
     with pytest.raises(ValueError, match=match):
         PactsConfig(**bad)
@@ -100,7 +116,9 @@ def test_invalid_part_configs_name_the_field():
     with pytest.raises(ValueError, match="unknown approach"):
         PolicyConfig.from_dict({"approach": "diffusion"})
     with pytest.raises(ValueError, match="action_dim is not set"):
-        make_policy(PactsConfig(predicate_names=("(a)",), observation=ObservationConfig(state_dim=2)))
+        make_policy(
+            PactsConfig(predicate_names=("(a)",), observation=ObservationConfig(state_dim=2))
+        )
 
 
 def test_sampling_is_deterministic_given_a_generator_and_varies_without():

@@ -46,17 +46,22 @@ def test_expert_reaches_max_reward_in_at_least_95_percent_of_20_seeds(episodes):
     successes = sum(run["success"] for run in episodes)
     assert successes >= 19, f"{successes}/20 seeds aligned both blocks within 800 steps"
     lengths = [len(run["action"]) for run in episodes if run["success"]]
-    assert max(lengths) < 800 and np.median(lengths) < 600  # measured: median ~480, max ~560
+    assert max(lengths) < 800 and np.median(lengths) < 650  # measured: median ~550, max ~670
     orders = {tuple(run["order"]) for run in episodes}
     assert orders == {("t", "l"), ("l", "t")}  # both random orders were demonstrated
 
 
 @pytest.mark.slow
 def test_expert_motion_is_smooth_and_bounded(episodes):
-    speed = PushPlannerConfig().travel_speed
+    cfg = PushPlannerConfig()
+    speed = cfg.travel_speed
     for run in episodes:
         step = np.linalg.norm(np.diff(run["action"], axis=0), axis=1)
         assert step.max() <= speed + 1e-3  # the commanded target never jumps
+        # the commanded velocity changes by at most turn_accel at a corner, plus one step's
+        # acceleration where the corner falls inside a step
+        velocity_change = np.linalg.norm(np.diff(run["action"], n=2, axis=0), axis=1)
+        assert velocity_change.max() <= cfg.turn_accel + cfg.accel
         agent_step = np.linalg.norm(np.diff(run["agent"], axis=0), axis=1)
         # the critically damped PD agent does not overshoot the target's speed
         assert agent_step.max() <= speed + 0.5

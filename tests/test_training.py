@@ -1,4 +1,4 @@
-"""Training: windows, normalisers, loss decrease, the `pacts train` CLI on a LeRobot dataset, DDP."""
+"""Training: windows, normalisers, loss decrease, `pacts train` on a LeRobot dataset, DDP."""
 
 import json
 import os
@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-
 from pacts_core.data.lerobot import LeRobotWriter
 from pacts_core.data.normalize import MinMaxNormalizer
 from pacts_core.data.windows import EpisodeArrays, WindowDataset
@@ -23,8 +22,13 @@ def test_windows_pad_by_repetition_at_episode_ends():
     t = np.arange(5, dtype=np.float32)[:, None]
     episode = EpisodeArrays(state=t, action=t + 100, predicates=(t >= 3).astype(np.float32))
     identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
-    windows = WindowDataset([episode, episode], n_obs_steps=2, horizon=3,
-                            state_normalizer=identity, action_normalizer=identity)
+    windows = WindowDataset(
+        [episode, episode],
+        n_obs_steps=2,
+        horizon=3,
+        state_normalizer=identity,
+        action_normalizer=identity,
+    )
     assert len(windows) == 10
     first = windows[0]
     assert first["state"][:, 0].tolist() == [0, 0]  # history padded with the first frame
@@ -65,13 +69,22 @@ def write_bimodal_dataset(root: Path, episodes: int = 30) -> Path:
     features = {
         "observation.state": {"dtype": "float32", "shape": [2], "names": source.state_names},
         "action": {"dtype": "float32", "shape": [2], "names": source.action_names},
-        "observation.predicates": {"dtype": "float32", "shape": [2],
-                                   "names": source.predicate_names},
+        "observation.predicates": {
+            "dtype": "float32",
+            "shape": [2],
+            "names": source.predicate_names,
+        },
     }
     with LeRobotWriter(root, fps=10, robot_type="synthetic", features=features) as writer:
         for episode in source.episodes:
-            writer.add_frames({"observation.state": episode.state, "action": episode.action,
-                               "observation.predicates": episode.predicates}, task="reach")
+            writer.add_frames(
+                {
+                    "observation.state": episode.state,
+                    "action": episode.action,
+                    "observation.predicates": episode.predicates,
+                },
+                task="reach",
+            )
             writer.save_episode()
     return root
 
@@ -83,12 +96,14 @@ def test_pacts_train_cli_on_a_lerobot_dataset_then_resume(tmp_path):
         f"dataset: {dataset}\noutput: {tmp_path / 'run'}\napproach: pacts\n"
         "policy:\n  horizon: 16\n  backbone: {kind: transformer, n_layer: 1, n_emb: 32}\n"
         "  objective: {kind: cfm, num_inference_steps: 4}\n"
-        "train: {steps: 6, batch_size: 16, checkpoint_every: 3}\n")
+        "train: {steps: 6, batch_size: 16, checkpoint_every: 3}\n"
+    )
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     cmd = [sys.executable, "-m", "pacts_core.cli", "train", "--config", str(config)]
     subprocess.run(cmd, check=True, env=env, capture_output=True)
-    subprocess.run(cmd + ["--set", "train.steps=9", "--resume"], check=True, env=env,
-                   capture_output=True)
+    subprocess.run(
+        cmd + ["--set", "train.steps=9", "--resume"], check=True, env=env, capture_output=True
+    )
     saved = json.loads((tmp_path / "run" / "last" / "config.json").read_text())
     assert saved["step"] == 9 and saved["skill"] == "reach"
     assert saved["policy"]["backbone"]["kind"] == "transformer"
@@ -100,8 +115,19 @@ def test_pacts_train_cli_on_a_lerobot_dataset_then_resume(tmp_path):
 
 def test_train_cli_names_bad_config_keys(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "pacts_core.cli", "train", "--set", "dataset=x", "output=y",
-         "learning_rate=1"], capture_output=True, text=True)
+        [
+            sys.executable,
+            "-m",
+            "pacts_core.cli",
+            "train",
+            "--set",
+            "dataset=x",
+            "output=y",
+            "learning_rate=1",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode != 0 and "learning_rate" in result.stderr
 
 
@@ -115,11 +141,25 @@ def test_ddp_on_two_gloo_processes_keeps_replicas_identical(tmp_path):
         "history = trainer.fit()\n"
         "flat = torch.cat([p.detach().flatten() for p in trainer.policy.parameters()])\n"
         "torch.save(flat, os.path.join(sys.argv[1], f'rank{trainer.rank}.pt'))\n"
-        "print('world', trainer.world_size)\n")
+        "print('world', trainer.world_size)\n"
+    )
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     result = subprocess.run(
-        [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
-         str(script), str(tmp_path)], env=env, capture_output=True, text=True, timeout=300)
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc_per_node",
+            "2",
+            str(script),
+            str(tmp_path),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     assert "world 2" in result.stdout
     rank0 = torch.load(tmp_path / "rank0.pt", weights_only=True)

@@ -70,7 +70,7 @@ def _load_tensors(file: Path) -> dict[str, torch.Tensor]:
 
 
 def read_checkpoint(path: str | Path, with_training: bool = False) -> dict[str, Any]:
-    """Returns {config, weights, normalizers[, training]}; raises CheckpointError naming the problem."""
+    """Returns {config, weights, normalizers[, training]}; raises CheckpointError naming it."""
     path = Path(path)
     if not path.is_dir():
         raise CheckpointError(f"no checkpoint at {path} (expected a directory with config.json)")

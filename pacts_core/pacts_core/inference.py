@@ -1,4 +1,4 @@
-"""The inference API skill nodes and evaluation use: `policy = load_policy(path)`, `policy.sample(obs)`."""
+"""The inference API of skill nodes and evaluation: `load_policy(path)`, `policy.sample(obs)`."""
 
 from pathlib import Path
 
@@ -18,8 +18,13 @@ class ObservationError(ValueError):
 class SkillPolicy:
     """A trained policy in environment units, with the metadata its checkpoint carries."""
 
-    def __init__(self, policy: Policy, state_normalizer: MinMaxNormalizer,
-                 action_normalizer: MinMaxNormalizer | None, metadata: dict):
+    def __init__(
+        self,
+        policy: Policy,
+        state_normalizer: MinMaxNormalizer,
+        action_normalizer: MinMaxNormalizer | None,
+        metadata: dict,
+    ):
         self.policy = policy.eval()
         self.config = policy.config
         self.state_normalizer = state_normalizer
@@ -45,9 +50,11 @@ class SkillPolicy:
         if mode == "inductor":
             self.policy.backbone = torch.compile(backbone)
         elif mode == "trace":
-            example = (torch.zeros(1, self.horizon, self.policy.channels),
-                       torch.zeros(1, dtype=torch.long),
-                       torch.zeros(1, self.policy.encoder.output_dim))
+            example = (
+                torch.zeros(1, self.horizon, self.policy.channels),
+                torch.zeros(1, dtype=torch.long),
+                torch.zeros(1, self.policy.encoder.output_dim),
+            )
             with torch.inference_mode():
                 self.policy.backbone = torch.jit.freeze(torch.jit.trace(backbone.eval(), example))
         else:
@@ -57,8 +64,9 @@ class SkillPolicy:
         expected = (self.n_obs_steps, self.state_dim)
         if state.ndim not in (2, 3) or state.shape[-2:] != expected:
             raise ObservationError(
-                f"state history must have shape {expected} or (batch, {expected[0]}, {expected[1]}), "
-                f"got {tuple(state.shape)}")
+                f"state history must have shape {expected} or (batch, *{expected}), "
+                f"got {tuple(state.shape)}"
+            )
         if not np.all(np.isfinite(state)):
             raise ObservationError("state history contains NaN or inf")
         if self.image_shape is not None:
@@ -66,20 +74,27 @@ class SkillPolicy:
                 raise ObservationError(f"skill '{self.skill}' needs camera images; none given")
             want = (self.n_obs_steps, *self.image_shape, 3)
             if images.shape[-4:] != want or images.ndim != state.ndim + 2:
-                raise ObservationError(f"images must have shape {want} per sample, got {tuple(images.shape)}")
+                raise ObservationError(
+                    f"images must have shape {want} per sample, got {tuple(images.shape)}"
+                )
 
     @torch.inference_mode()
-    def sample(self, state: np.ndarray, images: np.ndarray | None = None, seed: int | None = None
-               ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def sample(
+        self, state: np.ndarray, images: np.ndarray | None = None, seed: int | None = None
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
         """state [n_obs, state_dim] (or [B, n_obs, state_dim]) in env units ->
-        (actions [H, d_a] in env units, beliefs [H, J] in [0, 1]); batched inputs give batched outputs.
+        (actions [H, d_a] in env units, beliefs [H, J] in [0, 1]); batched in, batched out.
         Either output is None for an approach that does not model it."""
         state = np.asarray(state, dtype=np.float32)
         if images is not None:
             images = np.asarray(images)
         self.check_observation(state, images)
         single = state.ndim == 2
-        batch = {"state": self.state_normalizer.normalize(torch.from_numpy(state if not single else state[None]))}
+        batch = {
+            "state": self.state_normalizer.normalize(
+                torch.from_numpy(state if not single else state[None])
+            )
+        }
         if images is not None:
             batch["images"] = torch.from_numpy(images if not single else images[None])
         generator = torch.Generator().manual_seed(seed) if seed is not None else None
@@ -105,7 +120,9 @@ def build_from_checkpoint(data: dict) -> tuple[Policy, MinMaxNormalizer, MinMaxN
         raise CheckpointError(f"checkpoint weights do not fit its config: {exc}") from None
     normalizers = data["normalizers"]
     state = MinMaxNormalizer.from_state_dict(normalizers, "state")
-    action = MinMaxNormalizer.from_state_dict(normalizers, "action") if config.needs_actions else None
+    action = (
+        MinMaxNormalizer.from_state_dict(normalizers, "action") if config.needs_actions else None
+    )
     return policy, state, action
 
 

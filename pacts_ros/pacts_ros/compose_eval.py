@@ -46,8 +46,9 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     summary["success"] = run.succeeded and summary["goal_holds_in_oracle"]
     summary["cubes"] = len(colors)
     summary["perturbed"] = perturb
-    summary["perturbation_seen"] = (run.saw_after_perturbation("-> false")
-                                    if run.perturbations else None)
+    summary["perturbation_seen"] = (
+        run.saw_after_perturbation("-> false") if run.perturbations else None
+    )
     summary["timed_out"] = run.ended_at is None
     if run.ended_at is None:
         client.call(client.cancel_client, Trigger.Request())
@@ -55,28 +56,37 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
 
 
 def report(rows: list[dict], seeds: int, wall_s: float) -> str:
-    lines = ["# Zero-shot composition over the ROS graph (cube packing)", "",
-             f"All 15 non-empty cube subsets x {seeds} seed(s), each goal sent to "
-             "/planner/set_goal of one running stack (sim_bridge_node, four skill nodes, "
-             f"planner_node); {len(rows)} goals in {wall_s / 60:.1f} min. Success = the planner "
-             "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
-             "", "| condition | goals | success | mean replans | mean time (s) | goal -> first action (ms, median) |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "# Zero-shot composition over the ROS graph (cube packing)",
+        "",
+        f"All 15 non-empty cube subsets x {seeds} seed(s), each goal sent to "
+        "/planner/set_goal of one running stack (sim_bridge_node, four skill nodes, "
+        f"planner_node); {len(rows)} goals in {wall_s / 60:.1f} min. Success = the planner "
+        "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
+        "",
+        "| condition | goals | success | mean replans | mean time (s) "
+        "| goal -> first action (ms, median) |",
+        "|---|---|---|---|---|---|",
+    ]
     for perturbed in (False, True):
         part = [r for r in rows if r["perturbed"] == perturbed]
         if not part:
             continue
         success = np.mean([r["success"] for r in part])
         firsts = [r["goal_to_first_action_ms"] for r in part if r["goal_to_first_action_ms"]]
-        lines.append(f"| {'with perturbation' if perturbed else 'no perturbation'} | {len(part)} | "
-                     f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
-                     f"{np.mean([r['seconds'] for r in part]):.1f} | "
-                     f"{np.median(firsts) if firsts else float('nan'):.0f} |")
+        lines.append(
+            f"| {'with perturbation' if perturbed else 'no perturbation'} | {len(part)} | "
+            f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
+            f"{np.mean([r['seconds'] for r in part]):.1f} | "
+            f"{np.median(firsts) if firsts else float('nan'):.0f} |"
+        )
     lines += ["", "| goal | perturbed | result | replans | seconds |", "|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| `{r['goal']}` | {'yes' if r['perturbed'] else 'no'} | "
-                     f"{'ok' if r['success'] else r['result'] + ': ' + r['message'][:80]} | "
-                     f"{r['replans']} | {r['seconds']} |")
+        lines.append(
+            f"| `{r['goal']}` | {'yes' if r['perturbed'] else 'no'} | "
+            f"{'ok' if r['success'] else r['result'] + ': ' + r['message'][:80]} | "
+            f"{r['replans']} | {r['seconds']} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -88,7 +98,9 @@ def run_compose_eval(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scenario = SCENARIOS["cube_packing"]
-    stack = start_stack(scenario["launch"], ["camera:=false", *args.launch_args], out / "launch.log")
+    stack = start_stack(
+        scenario["launch"], ["camera:=false", *args.launch_args], out / "launch.log"
+    )
     rclpy.init()
     client = GraphClient(scenario["skills"])
     client.reset_state_client = client.create_client(Trigger, "/planner/reset_state")

@@ -23,15 +23,28 @@ SCENARIOS = {
     "cube_packing": dict(
         launch="launch/cube_packing.launch.yaml",
         skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
-        goal="(and (packed red) (packed yellow))", perturb="unpack red",
-        perturb_when="(packed red)", perturbed_atom="(packed red) -> false"),
+        goal="(and (packed red) (packed yellow))",
+        perturb="unpack red",
+        perturb_when="(packed red)",
+        perturbed_atom="(packed red) -> false",
+    ),
     "push_barrier": dict(
-        launch="launch/push_barrier.launch.yaml", skills=["open_barrier", "align_t", "align_l"],
-        goal="(aligned t)", perturb="close_barrier", perturb_when="(barrier_open)",
-        perturbed_atom="(barrier_open) -> false"),
+        launch="launch/push_barrier.launch.yaml",
+        skills=["open_barrier", "align_t", "align_l"],
+        goal="(aligned t)",
+        perturb="close_barrier",
+        perturb_when="(barrier_open)",
+        perturbed_atom="(barrier_open) -> false",
+    ),
 }
-BAG_TOPICS = ["/observation", "/action", "/oracle/predicates", "/planner/status",
-              "/planner/symbolic_state", "/diagnostics"]
+BAG_TOPICS = [
+    "/observation",
+    "/action",
+    "/oracle/predicates",
+    "/planner/status",
+    "/planner/symbolic_state",
+    "/diagnostics",
+]
 
 
 def goal_atoms(goal: str) -> list[str]:
@@ -40,9 +53,18 @@ def goal_atoms(goal: str) -> list[str]:
 
 
 def start_stack(launch: str, arguments: list[str], log: Path) -> subprocess.Popen:
-    cmd = [sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(shared_file(launch)), *arguments]
-    return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    cmd = [
+        sys.executable,
+        "-P",
+        "-m",
+        "pacts_ros.cli",
+        "launch",
+        str(shared_file(launch)),
+        *arguments,
+    ]
+    return subprocess.Popen(
+        cmd, stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True
+    )
 
 
 def stop_stack(stack: subprocess.Popen, timeout: float = 30.0) -> int:
@@ -61,13 +83,28 @@ def progress_line(client, run) -> str:
     from pacts_ros.graph_client import STATE_NAMES
 
     plan = " ".join(status.plan) if status is not None else ""
-    step = f"{min(status.step + 1, len(status.plan))}/{len(status.plan)}" if status and status.plan else "-"
-    return (f"[{client.now():6.1f} s] {STATE_NAMES.get(run.state, run.state):<9} step {step:<5} "
-            f"skill {status.active_skill or '-':<12} replans {run.replans}  plan: {plan}  | {run.message}")
+    step = (
+        f"{min(status.step + 1, len(status.plan))}/{len(status.plan)}"
+        if status and status.plan
+        else "-"
+    )
+    return (
+        f"[{client.now():6.1f} s] {STATE_NAMES.get(run.state, run.state):<9} step {step:<5} "
+        f"skill {status.active_skill or '-':<12} replans {run.replans}  plan: {plan}"
+        f"  | {run.message}"
+    )
 
 
-def run_demo(scenario: dict, goal: str, perturb: str | None, out: Path, timeout: float,
-             seed: int, record: bool = True, launch_args: list[str] = ()) -> dict:
+def run_demo(
+    scenario: dict,
+    goal: str,
+    perturb: str | None,
+    out: Path,
+    timeout: float,
+    seed: int,
+    record: bool = True,
+    launch_args: list[str] = (),
+) -> dict:
     from pacts_ros.backend import rclpy
     from pacts_ros.graph_client import GraphClient
     from pacts_ros.recording import RunRecording
@@ -82,15 +119,22 @@ def run_demo(scenario: dict, goal: str, perturb: str | None, out: Path, timeout:
     print(f"stack starting (log: {out / 'launch.log'})", flush=True)
     rclpy.init()
     recording = RunRecording(out / "run.rrd", "pacts_demo") if record else None
-    client = GraphClient(scenario["skills"], recording=recording,
-                         bag_path=str(bag_path) if record else None, bag_topics=BAG_TOPICS)
+    client = GraphClient(
+        scenario["skills"],
+        recording=recording,
+        bag_path=str(bag_path) if record else None,
+        bag_topics=BAG_TOPICS,
+    )
     result: dict = {}
     try:
         client.wait_until_ready(timeout=180.0)
         print(f"stack ready after {client.now():.1f} s", flush=True)
         run = client.set_goal(goal)
-        print(f"goal {goal}: {'accepted' if run.accepted else 'refused'}; plan {run.plan}; "
-              f"{run.message}", flush=True)
+        print(
+            f"goal {goal}: {'accepted' if run.accepted else 'refused'}; plan {run.plan}; "
+            f"{run.message}",
+            flush=True,
+        )
         last_line, perturbed = "", perturb is None
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
@@ -123,21 +167,37 @@ def run_demo(scenario: dict, goal: str, perturb: str | None, out: Path, timeout:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", choices=sorted(SCENARIOS), default="cube_packing")
     parser.add_argument("--goal", help="PDDL goal (default: the scenario's)")
-    parser.add_argument("--perturb", help="perturbation once the goal's first atom holds "
-                                          "(default: the scenario's); 'none' to skip")
+    parser.add_argument(
+        "--perturb",
+        help="perturbation once the goal's first atom holds "
+        "(default: the scenario's); 'none' to skip",
+    )
     parser.add_argument("--out", type=Path, default=Path("outputs/demo"))
     parser.add_argument("--timeout", type=float, default=240.0)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE",
-                        help="launch arguments, e.g. models:=path/to/checkpoints")
+    parser.add_argument(
+        "launch_args",
+        nargs="*",
+        metavar="NAME:=VALUE",
+        help="launch arguments, e.g. models:=path/to/checkpoints",
+    )
     args = parser.parse_args(argv)
     scenario = SCENARIOS[args.env]
     perturb = args.perturb or scenario["perturb"]
-    result = run_demo(scenario, args.goal or scenario["goal"], None if perturb == "none" else perturb,
-                      args.out / args.env, args.timeout, args.seed, launch_args=args.launch_args)
+    result = run_demo(
+        scenario,
+        args.goal or scenario["goal"],
+        None if perturb == "none" else perturb,
+        args.out / args.env,
+        args.timeout,
+        args.seed,
+        launch_args=args.launch_args,
+    )
     print(json.dumps(result, indent=2))
     ok = result.get("result") == "SUCCEEDED" and result.get("goal_holds_in_oracle")
     return 0 if ok and result.get("stack_exit_code") == 0 else 1

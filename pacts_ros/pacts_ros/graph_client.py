@@ -55,18 +55,30 @@ class GoalRun:
     def summary(self) -> dict:
         end = self.ended_at or time.monotonic()
         return {
-            "goal": self.goal, "accepted": self.accepted, "plan": self.plan,
-            "result": STATE_NAMES.get(self.state, str(self.state)), "message": self.message,
-            "replans": self.replans, "perturbations": [kind for _, kind in self.perturbations],
+            "goal": self.goal,
+            "accepted": self.accepted,
+            "plan": self.plan,
+            "result": STATE_NAMES.get(self.state, str(self.state)),
+            "message": self.message,
+            "replans": self.replans,
+            "perturbations": [kind for _, kind in self.perturbations],
             "seconds": round(end - self.started_at, 2),
-            "goal_to_first_action_ms": (None if self.first_action_at is None else
-                                        round(1000 * (self.first_action_at - self.started_at), 1)),
+            "goal_to_first_action_ms": (
+                None
+                if self.first_action_at is None
+                else round(1000 * (self.first_action_at - self.started_at), 1)
+            ),
         }
 
 
 class GraphClient(Node):
-    def __init__(self, skills: list[str], recording=None, bag_path: str | None = None,
-                 bag_topics: list[str] | None = None):
+    def __init__(
+        self,
+        skills: list[str],
+        recording=None,
+        bag_path: str | None = None,
+        bag_topics: list[str] | None = None,
+    ):
         super().__init__("pacts_client")
         self.skills = skills
         self.recording = recording
@@ -122,8 +134,13 @@ class GraphClient(Node):
                 if int(msg.state) in TERMINAL and run.ended_at is None:
                     run.ended_at = time.monotonic()
         if self.recording is not None:
-            self.recording.plan(self.now(), int(msg.step), int(msg.replans), int(msg.state),
-                                f"[{STATE_NAMES.get(int(msg.state))}] {msg.active_skill}: {msg.message}")
+            self.recording.plan(
+                self.now(),
+                int(msg.step),
+                int(msg.replans),
+                int(msg.state),
+                f"[{STATE_NAMES.get(int(msg.state))}] {msg.active_skill}: {msg.message}",
+            )
 
     def on_oracle(self, msg) -> None:
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
@@ -138,8 +155,9 @@ class GraphClient(Node):
             run.first_action_at = now
         if self.recording is not None and msg.horizon:
             first = np.asarray(msg.actions, np.float32)[: msg.action_dim]
-            self.recording.actions(self.now(), msg.skill,
-                                   [f"a{i}" for i in range(msg.action_dim)], first)
+            self.recording.actions(
+                self.now(), msg.skill, [f"a{i}" for i in range(msg.action_dim)], first
+            )
 
     def on_observation(self, msg) -> None:
         self.observations += 1
@@ -167,22 +185,32 @@ class GraphClient(Node):
     def wait_until_ready(self, timeout: float = 120.0) -> None:
         """Until the planner publishes its status and every skill's enable service answers."""
         deadline = time.monotonic() + timeout
-        pending = ["/planner/set_goal", "/sim_bridge/perturb", *(f"/{s}/enable" for s in self.skills)]
+        pending = [
+            "/planner/set_goal",
+            "/sim_bridge/perturb",
+            *(f"/{s}/enable" for s in self.skills),
+        ]
         clients = [self.set_goal_client, self.perturb_client, *self.enable_clients.values()]
         while time.monotonic() < deadline:
             missing = [n for n, c in zip(pending, clients, strict=True) if not c.service_is_ready()]
             if not missing and self.status is not None and self.observations > 0:
                 return
             time.sleep(0.1)
-        raise TimeoutError(f"stack not ready after {timeout} s; missing: {missing}, "
-                           f"planner status seen: {self.status is not None}, "
-                           f"observations: {self.observations}")
+        raise TimeoutError(
+            f"stack not ready after {timeout} s; missing: {missing}, "
+            f"planner status seen: {self.status is not None}, "
+            f"observations: {self.observations}"
+        )
 
     def set_goal(self, goal: str) -> GoalRun:
         run = GoalRun(goal=goal, started_at=time.monotonic())
         self.run = run
         response = self.call(self.set_goal_client, SetGoal.Request(goal=goal))
-        run.accepted, run.plan, run.message = bool(response.accepted), list(response.plan), response.message
+        run.accepted, run.plan, run.message = (
+            bool(response.accepted),
+            list(response.plan),
+            response.message,
+        )
         if not run.accepted:
             run.state, run.ended_at = 4, time.monotonic()
         return run

@@ -33,8 +33,9 @@ class BridgeTick:
 class SimBridge:
     """Owns the environment; `tick()` advances it one control step."""
 
-    def __init__(self, env_name: str, seed: int = 0, camera: bool = False,
-                 reset_options: dict | None = None):
+    def __init__(
+        self, env_name: str, seed: int = 0, camera: bool = False, reset_options: dict | None = None
+    ):
         if env_name not in ENV_IDS:
             raise ValueError(f"unknown env {env_name!r}; expected one of {sorted(ENV_IDS)}")
         self.env_name, self.seed, self.camera = env_name, seed, camera
@@ -69,15 +70,17 @@ class SimBridge:
     def _set_obs(self, obs, info, reward: float) -> None:
         self.state = np.asarray(obs["state"] if self.camera else obs, dtype=np.float32)
         image = obs["pixels"] if self.camera else None
-        self.last = BridgeTick(self.steps, self.state, np.asarray(info["predicates"], bool),
-                               float(reward), image)
+        self.last = BridgeTick(
+            self.steps, self.state, np.asarray(info["predicates"], bool), float(reward), image
+        )
 
     def apply_chunk(self, actions: np.ndarray, execute_steps: int) -> None:
         """Replaces the queue with the first `execute_steps` actions of a chunk."""
         dim = self.env.action_space.shape[0]
         if actions.ndim != 2 or actions.shape[1] != dim:
-            raise ValueError(f"action chunk must be (horizon, {dim}) for {self.env_name}, "
-                             f"got {actions.shape}")
+            raise ValueError(
+                f"action chunk must be (horizon, {dim}) for {self.env_name}, got {actions.shape}"
+            )
         if not np.all(np.isfinite(actions)):
             raise ValueError("action chunk contains NaN or infinity")
         self.queue = deque(actions[: max(1, execute_steps)].astype(np.float32))

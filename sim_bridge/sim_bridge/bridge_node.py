@@ -1,14 +1,14 @@
 """sim_bridge_node: the simulator standing in for the robot on the ROS graph.
 
-    ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
+ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
 """
 
 import sys
 
 import numpy as np
-
 from pacts_ros.backend import Node, qos_profile_sensor_data, rclpy
 from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
+
 from sim_bridge.bridge import SimBridge
 
 Observation = msg_type("pacts_interfaces/msg/Observation")
@@ -29,8 +29,11 @@ class SimBridgeNode(Node):
         self.bridge = SimBridge(env, seed=seed, camera=camera)
         self.observation_pub = self.create_publisher(Observation, "/observation", 10)
         self.oracle_pub = self.create_publisher(PredicateState, "/oracle/predicates", 10)
-        self.image_pub = (self.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
-                          if camera else None)
+        self.image_pub = (
+            self.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
+            if camera
+            else None
+        )
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
         self.create_service(Trigger, "/sim_bridge/reset", self.on_reset)
         self.create_service(Perturb, "/sim_bridge/perturb", self.on_perturb)
@@ -49,17 +52,33 @@ class SimBridgeNode(Node):
 
     def publish(self, tick) -> None:
         stamp = self.get_clock().now().to_msg()
-        self.observation_pub.publish(Observation(
-            header=header(stamp, "world"), state=tick.state.astype(np.float32),
-            state_names=self.bridge.state_names))
-        self.oracle_pub.publish(PredicateState(
-            header=header(stamp, "world"), names=self.bridge.predicate_names,
-            values=[bool(v) for v in tick.predicates]))
+        self.observation_pub.publish(
+            Observation(
+                header=header(stamp, "world"),
+                state=tick.state.astype(np.float32),
+                state_names=self.bridge.state_names,
+            )
+        )
+        self.oracle_pub.publish(
+            PredicateState(
+                header=header(stamp, "world"),
+                names=self.bridge.predicate_names,
+                values=[bool(v) for v in tick.predicates],
+            )
+        )
         if self.image_pub is not None and tick.image is not None:
             h, w = tick.image.shape[:2]
-            self.image_pub.publish(Image(header=header(stamp, "camera"), height=h, width=w,
-                                         encoding="rgb8", is_bigendian=0, step=w * 3,
-                                         data=np.ascontiguousarray(tick.image).reshape(-1)))
+            self.image_pub.publish(
+                Image(
+                    header=header(stamp, "camera"),
+                    height=h,
+                    width=w,
+                    encoding="rgb8",
+                    is_bigendian=0,
+                    step=w * 3,
+                    data=np.ascontiguousarray(tick.image).reshape(-1),
+                )
+            )
 
     def on_reset(self, request, response):
         self.bridge.reset()

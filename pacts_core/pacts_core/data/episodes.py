@@ -26,26 +26,37 @@ def _names(features: dict, key: str) -> list[str]:
     return [str(n) for n in names]
 
 
-def load_episodes(dataset, state_key: str = "observation.state", action_key: str = "action",
-                  predicate_key: str | None = "observation.predicates",
-                  image_key: str | None = None) -> EpisodeSource:
+def load_episodes(
+    dataset,
+    state_key: str = "observation.state",
+    action_key: str = "action",
+    predicate_key: str | None = "observation.predicates",
+    image_key: str | None = None,
+) -> EpisodeSource:
     """dataset: a pacts_core.data.lerobot.LeRobotDataset. Raises naming any missing feature."""
     features = dataset.features
     wanted = [k for k in (state_key, action_key, predicate_key, image_key) if k is not None]
     missing = [k for k in wanted if k not in features]
     if missing:
-        raise ValueError(f"dataset {getattr(dataset, 'root', '')} lacks features {missing}; "
-                         f"it has {sorted(features)}")
+        raise ValueError(
+            f"dataset {getattr(dataset, 'root', '')} lacks features {missing}; "
+            f"it has {sorted(features)}"
+        )
     episodes, tasks = [], []
     for i in range(dataset.num_episodes):
         frames = dataset.episode(i)
-        episodes.append(EpisodeArrays(
-            state=np.asarray(frames[state_key], dtype=np.float32),
-            action=np.asarray(frames[action_key], dtype=np.float32),
-            predicates=(np.asarray(frames[predicate_key], dtype=np.float32)
-                        if predicate_key is not None else None),
-            images=dataset.frames(i, image_key) if image_key is not None else None,
-        ))
+        episodes.append(
+            EpisodeArrays(
+                state=np.asarray(frames[state_key], dtype=np.float32),
+                action=np.asarray(frames[action_key], dtype=np.float32),
+                predicates=(
+                    np.asarray(frames[predicate_key], dtype=np.float32)
+                    if predicate_key is not None
+                    else None
+                ),
+                images=dataset.frames(i, image_key) if image_key is not None else None,
+            )
+        )
         tasks.extend(t for t in dataset.tasks_of(i) if t not in tasks)
     return EpisodeSource(
         episodes=episodes,

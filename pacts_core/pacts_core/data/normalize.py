@@ -14,7 +14,9 @@ class MinMaxNormalizer:
         self.low = torch.as_tensor(low, dtype=torch.float32)
         self.high = torch.as_tensor(high, dtype=torch.float32)
         if self.low.shape != self.high.shape:
-            raise ValueError(f"normalizer bounds differ in shape: {self.low.shape} vs {self.high.shape}")
+            raise ValueError(
+                f"normalizer bounds differ in shape: {self.low.shape} vs {self.high.shape}"
+            )
         if torch.any(self.high < self.low):
             raise ValueError("normalizer has max < min in some dimension")
         span = self.high - self.low

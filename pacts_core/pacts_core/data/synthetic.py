@@ -19,11 +19,13 @@ def bimodal_episode(mode: int, rng: np.random.Generator) -> EpisodeArrays:
     start = rng.normal(0.0, 0.02, size=2).astype(np.float32)
     goal = GOALS[mode] + rng.normal(0.0, 0.02, size=2).astype(np.float32)
     phase = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, MOVE + 1)[1:])  # smooth start and stop
-    path = np.concatenate([
-        np.repeat(start[None], WAIT, axis=0),
-        start + phase[:, None] * (goal - start),
-        np.repeat(goal[None], HOLD, axis=0),
-    ]).astype(np.float32)
+    path = np.concatenate(
+        [
+            np.repeat(start[None], WAIT, axis=0),
+            start + phase[:, None] * (goal - start),
+            np.repeat(goal[None], HOLD, axis=0),
+        ]
+    ).astype(np.float32)
     action = np.concatenate([path[1:], path[-1:]])  # absolute target = next position
     predicates = np.stack([np.linalg.norm(path - g, axis=1) < REACHED for g in GOALS], axis=1)
     return EpisodeArrays(state=path, action=action, predicates=predicates.astype(np.float32))

@@ -48,19 +48,24 @@ class WindowDataset(torch.utils.data.Dataset):
         if not episodes:
             raise ValueError("no episodes to train on")
         self.state = state_normalizer.normalize(
-            torch.from_numpy(np.concatenate([e.state for e in episodes]).astype(np.float32)))
+            torch.from_numpy(np.concatenate([e.state for e in episodes]).astype(np.float32))
+        )
         self.action = action_normalizer.normalize(
-            torch.from_numpy(np.concatenate([e.action for e in episodes]).astype(np.float32)))
+            torch.from_numpy(np.concatenate([e.action for e in episodes]).astype(np.float32))
+        )
         has_predicates = [e.predicates is not None for e in episodes]
         has_images = [e.images is not None for e in episodes]
         if len(set(has_predicates)) > 1 or len(set(has_images)) > 1:
             raise ValueError("episodes disagree on which features they have")
         self.predicates = (
             torch.from_numpy(np.concatenate([e.predicates for e in episodes]).astype(np.float32))
-            if has_predicates[0] else None
+            if has_predicates[0]
+            else None
         )
         self.images = (
-            torch.from_numpy(np.concatenate([e.images for e in episodes])) if has_images[0] else None
+            torch.from_numpy(np.concatenate([e.images for e in episodes]))
+            if has_images[0]
+            else None
         )
         lengths = np.array([len(e.state) for e in episodes])
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
@@ -68,12 +73,15 @@ class WindowDataset(torch.utils.data.Dataset):
         frame_length = np.repeat(lengths, lengths)
         frame_t = np.concatenate([np.arange(n) for n in lengths])
         base = frame_start + frame_t
-        self.obs_index = torch.from_numpy(self._clamped(
-            base, frame_start, frame_length, np.arange(-n_obs_steps + 1, 1)))
-        self.action_index = torch.from_numpy(self._clamped(
-            base, frame_start, frame_length, np.arange(0, horizon)))
-        self.predicate_index = torch.from_numpy(self._clamped(
-            base, frame_start, frame_length, np.arange(1, horizon + 1)))
+        self.obs_index = torch.from_numpy(
+            self._clamped(base, frame_start, frame_length, np.arange(-n_obs_steps + 1, 1))
+        )
+        self.action_index = torch.from_numpy(
+            self._clamped(base, frame_start, frame_length, np.arange(0, horizon))
+        )
+        self.predicate_index = torch.from_numpy(
+            self._clamped(base, frame_start, frame_length, np.arange(1, horizon + 1))
+        )
 
     @staticmethod
     def _clamped(base, start, length, offsets) -> np.ndarray:
@@ -85,7 +93,10 @@ class WindowDataset(torch.utils.data.Dataset):
 
     def __getitems__(self, indices: list[int]) -> dict[str, torch.Tensor]:
         idx = torch.as_tensor(indices)
-        batch = {"state": self.state[self.obs_index[idx]], "action": self.action[self.action_index[idx]]}
+        batch = {
+            "state": self.state[self.obs_index[idx]],
+            "action": self.action[self.action_index[idx]],
+        }
         if self.predicates is not None:
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
         if self.images is not None:

@@ -3,29 +3,52 @@
 
 import argparse
 import sys
-import time
 from dataclasses import asdict
 from pathlib import Path
 
 import yaml
 
 
+def _rows(args: argparse.Namespace) -> dict[Path, tuple[Path, Path | None]]:
+    """Output JSON -> (actor checkpoint, beliefs checkpoint) from --checkpoint or --row."""
+    if args.row and (args.checkpoint or args.out):
+        raise ValueError("give either --checkpoint/--out or --row/--out-dir, not both")
+    if args.row:
+        if args.out_dir is None:
+            raise ValueError("--row needs --out-dir")
+        rows = {}
+        for row in args.row:
+            if len(row) not in (2, 3):
+                raise ValueError(f"--row takes NAME CHECKPOINT [BELIEFS_CHECKPOINT], got {row}")
+            out = args.out_dir / f"{row[0]}.json"
+            if out in rows:
+                raise ValueError(f"--row {row[0]} is given twice")
+            rows[out] = (Path(row[1]), Path(row[2]) if len(row) == 3 else None)
+        return rows
+    if args.checkpoint is None or args.out is None:
+        raise ValueError("give --checkpoint and --out (or --row ... --out-dir)")
+    return {args.out: (args.checkpoint, args.beliefs_checkpoint)}
+
+
 def _run(args: argparse.Namespace) -> int:
     from pacts_core.evaluation.config import EnvSpec, EvalConfig
-    from pacts_core.evaluation.parallel import evaluate
+    from pacts_core.evaluation.parallel import evaluate_rows
     from pacts_core.evaluation.policy import PolicySpec
-    from pacts_core.evaluation.results import dataset_base_rates, summarize, write_result
+    from pacts_core.evaluation.results import summarize, write_result
 
     reset_options = yaml.safe_load(args.reset_options) if args.reset_options else None
     if reset_options is not None and not isinstance(reset_options, dict):
         raise ValueError(f"--reset-options must be a mapping, got {args.reset_options!r}")
-    spec = PolicySpec(
-        checkpoint=str(args.checkpoint),
-        beliefs_checkpoint=str(args.beliefs_checkpoint) if args.beliefs_checkpoint else None,
-        sampler_steps=args.sampler_steps,
-        compile=None if args.compile == "none" else args.compile,
-    )
-    info = spec.describe()
+    specs = {
+        out: PolicySpec(
+            checkpoint=str(actor),
+            beliefs_checkpoint=None if beliefs is None else str(beliefs),
+            sampler_steps=args.sampler_steps,
+            compile=None if args.compile == "none" else args.compile,
+        )
+        for out, (actor, beliefs) in _rows(args).items()
+    }
+    infos = {out: spec.describe() for out, spec in specs.items()}  # bad checkpoints fail here
     env_spec = EnvSpec(
         env_id=args.env,
         env_module=args.env_module,
@@ -42,36 +65,42 @@ def _run(args: argparse.Namespace) -> int:
         branch=args.branch,
         workers=args.workers,
     )
-    names = info["predicate_names"] if info["approach"] != "action_only" or info["beliefs"] else []
-    rates = None
-    if names:
-        dataset = args.base_rates_from or (info["beliefs"] or info)["dataset"]
-        if not dataset or not Path(dataset).is_dir():
-            raise ValueError(
-                f"no training dataset at {dataset!r} for the base-rate baseline; "
-                "pass --base-rates-from DATASET"
-            )
-        rates = dataset_base_rates(dataset, names)
-    start = time.perf_counter()
-    records = evaluate(spec, env_spec, config)
-    result = {
-        "policy": info,
-        "env": asdict(env_spec),
-        "config": asdict(config),
-        "predicate_names": names,
-        "base_rates": None if rates is None else rates.tolist(),
-        **summarize(records, threshold=config.threshold, rates=rates),
-        "wall_s": time.perf_counter() - start,
-    }
-    path = write_result(result, args.out)
-    s = result["summary"]
-    line = f"{info['label']}: max reward {s['max_reward']['mean']:.3f}"
-    if "f1" in s:
-        line += (
-            f", macro F1 {s['f1']['mean']:.3f}, min CrossCons {min(s['cross_cons']['mean']):.3f}"
-        )
-    print(f"{line} -> {path}")
+    rates = {out: _base_rates(args, info) for out, info in infos.items()}
+    records = evaluate_rows({str(out): spec for out, spec in specs.items()}, env_spec, config)
+    for out, info in infos.items():
+        rows = records[str(out)]
+        result = {
+            "policy": info,
+            "env": asdict(env_spec),
+            "config": asdict(config),
+            "predicate_names": info["predicate_names"] if rates[out] is not None else [],
+            "base_rates": None if rates[out] is None else rates[out].tolist(),
+            **summarize(rows, threshold=config.threshold, rates=rates[out]),
+            "episode_seconds": sum(r.seconds for r in rows),
+        }
+        write_result(result, out)
+        s = result["summary"]
+        line = f"{info['label']}: max reward {s['max_reward']['mean']:.3f}"
+        if "f1" in s:
+            line += f", macro F1 {s['f1']['mean']:.3f}"
+            line += f", min CrossCons {min(s['cross_cons']['mean']):.3f}"
+        print(f"{line} -> {out}")
     return 0
+
+
+def _base_rates(args: argparse.Namespace, info: dict):
+    """Label frequencies of the belief source's training data; None for action-only rows."""
+    from pacts_core.evaluation.results import dataset_base_rates
+
+    if info["approach"] == "action_only" and info["beliefs"] is None:
+        return None
+    dataset = args.base_rates_from or (info["beliefs"] or info)["dataset"]
+    if not dataset or not Path(dataset).is_dir():
+        raise ValueError(
+            f"no training dataset at {dataset!r} for the base-rate baseline; "
+            "pass --base-rates-from DATASET"
+        )
+    return dataset_base_rates(dataset, info["predicate_names"])
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -113,8 +142,13 @@ def register(subparsers) -> None:
     )
     verbs = parser.add_subparsers(dest="eval_command", required=True)
 
-    run = verbs.add_parser("run", help="seeded receding-horizon rollouts of one checkpoint")
-    run.add_argument("--checkpoint", required=True, type=Path, help="actor checkpoint directory")
+    run = verbs.add_parser(
+        "run",
+        help="seeded receding-horizon rollouts of checkpoints",
+        description="One row: --checkpoint [--beliefs-checkpoint] --out. Several rows in one "
+        "worker pool: --row NAME CHECKPOINT [BELIEFS_CHECKPOINT] ... --out-dir.",
+    )
+    run.add_argument("--checkpoint", type=Path, help="actor checkpoint directory")
     run.add_argument(
         "--beliefs-checkpoint",
         type=Path,
@@ -155,7 +189,15 @@ def register(subparsers) -> None:
         help="dataset for the base-rate baseline "
         "(default: the belief checkpoint's training dataset)",
     )
-    run.add_argument("--out", required=True, type=Path, help="result JSON to write")
+    run.add_argument("--out", type=Path, help="result JSON to write")
+    run.add_argument(
+        "--row",
+        nargs="+",
+        action="append",
+        metavar="ARG",
+        help="NAME CHECKPOINT [BELIEFS_CHECKPOINT]: a row written to OUT_DIR/NAME.json",
+    )
+    run.add_argument("--out-dir", type=Path, help="where --row results go")
     run.set_defaults(func=_guarded(_run))
 
     report = verbs.add_parser("report", help="Markdown table and PNG plots from result JSONs")

@@ -335,10 +335,20 @@ def budget_table(groups) -> list[str]:
                     train,
                     str(len(episodes)),
                     str(steps),
-                    f"{r['wall_s']:.0f}",
+                    f"{r['episode_seconds']:.0f}",
                 ]
             )
-    return _table(["Setting", "Approach", "Training", "Episodes", "Env steps", "Eval wall s"], rows)
+    return _table(
+        [
+            "Setting",
+            "Approach",
+            "Training",
+            "Episodes",
+            "Env steps",
+            "Rollout s (sum over episodes)",
+        ],
+        rows,
+    )
 
 
 def method_text(cfg: dict[str, Any], env: dict[str, Any]) -> str:

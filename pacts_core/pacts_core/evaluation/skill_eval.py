@@ -22,9 +22,16 @@ class SkillEpisode:
     """[N, J] oracle predicates after that step."""
 
 
-def run_skill_episode(env: gym.Env, policy, effects: dict[str, bool], seed: int,
-                      reset_options: dict | None = None, max_steps: int = 200,
-                      execute_steps: int = 8, hold: int = 2) -> SkillEpisode:
+def run_skill_episode(
+    env: gym.Env,
+    policy,
+    effects: dict[str, bool],
+    seed: int,
+    reset_options: dict | None = None,
+    max_steps: int = 200,
+    execute_steps: int = 8,
+    hold: int = 2,
+) -> SkillEpisode:
     obs, _ = env.reset(seed=seed, options=reset_options)
     names = list(env.unwrapped.predicate_names)
     targets = [(names.index(atom), value) for atom, value in effects.items()]
@@ -61,8 +68,14 @@ def macro_f1(beliefs: np.ndarray, oracle: np.ndarray, threshold: float = 0.5) ->
     return float(np.mean(scores))
 
 
-def evaluate_skill(env_id: str, policy, effects: dict[str, bool], seeds: list[int],
-                   options_for_seed=None, **episode_kwargs) -> dict:
+def evaluate_skill(
+    env_id: str,
+    policy,
+    effects: dict[str, bool],
+    seeds: list[int],
+    options_for_seed=None,
+    **episode_kwargs,
+) -> dict:
     env = gym.make(env_id)
     episodes = []
     for seed in tqdm(seeds, desc=f"eval {policy.skill}", leave=False):

@@ -33,13 +33,19 @@ class UnetConfig:
         self.down_dims = tuple(self.down_dims)
         if not self.down_dims:
             raise ValueError("UnetConfig.down_dims must not be empty")
-        _positive("UnetConfig", kernel_size=self.kernel_size, n_groups=self.n_groups,
-                  diffusion_step_embed_dim=self.diffusion_step_embed_dim)
+        _positive(
+            "UnetConfig",
+            kernel_size=self.kernel_size,
+            n_groups=self.n_groups,
+            diffusion_step_embed_dim=self.diffusion_step_embed_dim,
+        )
         if self.kernel_size % 2 == 0:
             raise ValueError(f"UnetConfig.kernel_size must be odd, got {self.kernel_size}")
         for width in self.down_dims:
             if width % self.n_groups:
-                raise ValueError(f"UnetConfig: width {width} not divisible by n_groups {self.n_groups}")
+                raise ValueError(
+                    f"UnetConfig: width {width} not divisible by n_groups {self.n_groups}"
+                )
 
 
 @dataclass
@@ -59,7 +65,9 @@ class TransformerConfig:
     def __post_init__(self):
         _positive("TransformerConfig", n_layer=self.n_layer, n_head=self.n_head, n_emb=self.n_emb)
         if self.n_emb % self.n_head:
-            raise ValueError(f"TransformerConfig.n_emb {self.n_emb} not divisible by n_head {self.n_head}")
+            raise ValueError(
+                f"TransformerConfig.n_emb {self.n_emb} not divisible by n_head {self.n_head}"
+            )
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"TransformerConfig.dropout must be in [0, 1), got {self.dropout}")
 
@@ -81,8 +89,11 @@ class DDPMConfig:
     kind: ClassVar[str] = "ddpm"
 
     def __post_init__(self):
-        _positive("DDPMConfig", num_train_steps=self.num_train_steps,
-                  num_inference_steps=self.num_inference_steps)
+        _positive(
+            "DDPMConfig",
+            num_train_steps=self.num_train_steps,
+            num_inference_steps=self.num_inference_steps,
+        )
         if self.sampler not in ("ddim", "ddpm"):
             raise ValueError(f"DDPMConfig.sampler must be 'ddim' or 'ddpm', got {self.sampler!r}")
         if self.num_inference_steps > self.num_train_steps:
@@ -102,8 +113,12 @@ class CFMConfig:
     kind: ClassVar[str] = "cfm"
 
     def __post_init__(self):
-        _positive("CFMConfig", num_inference_steps=self.num_inference_steps, beta_a=self.beta_a,
-                  beta_b=self.beta_b)
+        _positive(
+            "CFMConfig",
+            num_inference_steps=self.num_inference_steps,
+            beta_a=self.beta_a,
+            beta_b=self.beta_b,
+        )
 
 
 @dataclass
@@ -132,8 +147,11 @@ class ObservationConfig:
             self.image_shape = tuple(self.image_shape)
         if self.state_dim < 0:
             raise ValueError(f"ObservationConfig.state_dim must be >= 0, got {self.state_dim}")
-        _positive("ObservationConfig", n_obs_steps=self.n_obs_steps,
-                  state_feature_dim=self.state_feature_dim)
+        _positive(
+            "ObservationConfig",
+            n_obs_steps=self.n_obs_steps,
+            state_feature_dim=self.state_feature_dim,
+        )
 
 
 BACKBONES = {c.kind: c for c in (UnetConfig, TransformerConfig)}
@@ -166,8 +184,10 @@ class PolicyConfig:
         if isinstance(self.backbone, UnetConfig):
             levels = 2 ** (len(self.backbone.down_dims) - 1)
             if self.horizon % levels:
-                raise ValueError(f"horizon {self.horizon} must be divisible by {levels} for "
-                                 f"UNet down_dims {self.backbone.down_dims}")
+                raise ValueError(
+                    f"horizon {self.horizon} must be divisible by {levels} for "
+                    f"UNet down_dims {self.backbone.down_dims}"
+                )
 
     def check_shapes(self) -> None:
         """Raises unless the dataset-derived shapes are filled in."""
@@ -195,9 +215,13 @@ class PolicyConfig:
         objective = dict(data.pop("objective", {}))
         backbone_kind, objective_kind = backbone.pop("kind", "unet"), objective.pop("kind", "ddpm")
         if backbone_kind not in BACKBONES:
-            raise ValueError(f"unknown backbone {backbone_kind!r}; expected one of {sorted(BACKBONES)}")
+            raise ValueError(
+                f"unknown backbone {backbone_kind!r}; expected one of {sorted(BACKBONES)}"
+            )
         if objective_kind not in OBJECTIVES:
-            raise ValueError(f"unknown objective {objective_kind!r}; expected one of {sorted(OBJECTIVES)}")
+            raise ValueError(
+                f"unknown objective {objective_kind!r}; expected one of {sorted(OBJECTIVES)}"
+            )
         cls = APPROACHES[approach]
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - known

@@ -90,7 +90,9 @@ class ResNet18Encoder(nn.Module):
             return channels // groups_per_channel
 
         self.stem = nn.Sequential(
-            nn.Conv2d(3, 64, 7, 2, 3, bias=False), nn.GroupNorm(groups(64), 64), nn.ReLU(),
+            nn.Conv2d(3, 64, 7, 2, 3, bias=False),
+            nn.GroupNorm(groups(64), 64),
+            nn.ReLU(),
             nn.MaxPool2d(3, 2, 1),
         )
         stages: list[nn.Module] = []

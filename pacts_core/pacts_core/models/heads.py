@@ -7,8 +7,13 @@ from torch import nn
 class PredicateHead(nn.Module):
     """MLP: global condition [B, D] -> logits [B, H, J]."""
 
-    def __init__(self, cond_dim: int, horizon: int, num_predicates: int,
-                 hidden_dims: tuple[int, ...] = (256, 256)):
+    def __init__(
+        self,
+        cond_dim: int,
+        horizon: int,
+        num_predicates: int,
+        hidden_dims: tuple[int, ...] = (256, 256),
+    ):
         super().__init__()
         layers: list[nn.Module] = []
         width = cond_dim

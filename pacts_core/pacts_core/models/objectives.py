@@ -11,8 +11,9 @@ from diffusers import DDIMScheduler, DDPMScheduler
 
 
 class DenoisingNetwork(Protocol):
-    def __call__(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
-                 ) -> torch.Tensor: ...
+    def __call__(
+        self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
+    ) -> torch.Tensor: ...
 
 
 class DDPMObjective:
@@ -29,20 +30,27 @@ class DDPMObjective:
         if sampler not in ("ddim", "ddpm"):
             raise ValueError(f"sampler must be 'ddim' or 'ddpm', got {sampler!r}")
         self.train_scheduler = DDPMScheduler(
-            num_train_timesteps=num_train_steps, beta_schedule=beta_schedule,
-            clip_sample=clip_sample, prediction_type="epsilon",
+            num_train_timesteps=num_train_steps,
+            beta_schedule=beta_schedule,
+            clip_sample=clip_sample,
+            prediction_type="epsilon",
         )
         if sampler == "ddim":
             # "trailing" spacing starts sampling at the last train step, where the noise is pure.
             self.sample_scheduler = DDIMScheduler(
-                num_train_timesteps=num_train_steps, beta_schedule=beta_schedule,
-                clip_sample=clip_sample, prediction_type="epsilon", timestep_spacing="trailing",
+                num_train_timesteps=num_train_steps,
+                beta_schedule=beta_schedule,
+                clip_sample=clip_sample,
+                prediction_type="epsilon",
+                timestep_spacing="trailing",
                 set_alpha_to_one=True,
             )
         else:
             self.sample_scheduler = DDPMScheduler(
-                num_train_timesteps=num_train_steps, beta_schedule=beta_schedule,
-                clip_sample=clip_sample, prediction_type="epsilon",
+                num_train_timesteps=num_train_steps,
+                beta_schedule=beta_schedule,
+                clip_sample=clip_sample,
+                prediction_type="epsilon",
             )
         self.sample_scheduler.set_timesteps(num_inference_steps)
         self.num_train_steps = num_train_steps
@@ -56,8 +64,13 @@ class DDPMObjective:
         return F.mse_loss(net(noisy, steps, cond), noise, reduction="none")
 
     @torch.no_grad()
-    def sample(self, net: DenoisingNetwork, cond: torch.Tensor, shape: tuple[int, ...],
-               generator: torch.Generator | None = None) -> torch.Tensor:
+    def sample(
+        self,
+        net: DenoisingNetwork,
+        cond: torch.Tensor,
+        shape: tuple[int, ...],
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
         y = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
         scheduler = self.sample_scheduler
         for t in scheduler.timesteps:
@@ -72,8 +85,13 @@ class CFMObjective:
 
     time_scale = 1000.0  # puts tau on the same embedding scale as DDPM step indices
 
-    def __init__(self, num_inference_steps: int = 8, beta_a: float = 1.5, beta_b: float = 1.0,
-                 min_time: float = 0.001):
+    def __init__(
+        self,
+        num_inference_steps: int = 8,
+        beta_a: float = 1.5,
+        beta_b: float = 1.0,
+        min_time: float = 0.001,
+    ):
         if num_inference_steps < 1:
             raise ValueError(f"num_inference_steps must be >= 1, got {num_inference_steps}")
         self.time_distribution = torch.distributions.Beta(beta_a, beta_b)
@@ -90,8 +108,13 @@ class CFMObjective:
         return F.mse_loss(net(y_tau, tau * self.time_scale, cond), noise - y0, reduction="none")
 
     @torch.no_grad()
-    def sample(self, net: DenoisingNetwork, cond: torch.Tensor, shape: tuple[int, ...],
-               generator: torch.Generator | None = None) -> torch.Tensor:
+    def sample(
+        self,
+        net: DenoisingNetwork,
+        cond: torch.Tensor,
+        shape: tuple[int, ...],
+        generator: torch.Generator | None = None,
+    ) -> torch.Tensor:
         y = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
         dt = 1.0 / self.num_inference_steps
         for i in range(self.num_inference_steps):

@@ -32,9 +32,12 @@ Batch = dict[str, torch.Tensor]
 def build_encoder(config: PolicyConfig) -> ObservationEncoder:
     obs = config.observation
     return ObservationEncoder(
-        state_dim=obs.state_dim, n_obs_steps=obs.n_obs_steps,
-        state_hidden_dims=obs.state_hidden_dims, state_feature_dim=obs.state_feature_dim,
-        image_shape=obs.image_shape, crop_shape=obs.crop_shape,
+        state_dim=obs.state_dim,
+        n_obs_steps=obs.n_obs_steps,
+        state_hidden_dims=obs.state_hidden_dims,
+        state_feature_dim=obs.state_feature_dim,
+        image_shape=obs.image_shape,
+        crop_shape=obs.crop_shape,
         image_feature_dim=obs.image_feature_dim,
     )
 
@@ -43,14 +46,22 @@ def build_backbone(config: PolicyConfig, input_dim: int, cond_dim: int) -> nn.Mo
     b = config.backbone
     if isinstance(b, UnetConfig):
         return ConditionalUnet1D(
-            input_dim=input_dim, global_cond_dim=cond_dim,
-            diffusion_step_embed_dim=b.diffusion_step_embed_dim, down_dims=b.down_dims,
-            kernel_size=b.kernel_size, n_groups=b.n_groups,
+            input_dim=input_dim,
+            global_cond_dim=cond_dim,
+            diffusion_step_embed_dim=b.diffusion_step_embed_dim,
+            down_dims=b.down_dims,
+            kernel_size=b.kernel_size,
+            n_groups=b.n_groups,
         )
     if isinstance(b, TransformerConfig):
         return TimeTokenTransformer(
-            input_dim=input_dim, global_cond_dim=cond_dim, horizon=config.horizon,
-            n_layer=b.n_layer, n_head=b.n_head, n_emb=b.n_emb, dropout=b.dropout,
+            input_dim=input_dim,
+            global_cond_dim=cond_dim,
+            horizon=config.horizon,
+            n_layer=b.n_layer,
+            n_head=b.n_head,
+            n_emb=b.n_emb,
+            dropout=b.dropout,
         )
     raise TypeError(f"unknown backbone config {type(b).__name__}")
 
@@ -59,12 +70,16 @@ def build_objective(config: PolicyConfig) -> DDPMObjective | CFMObjective:
     o = config.objective
     if isinstance(o, DDPMConfig):
         return DDPMObjective(
-            num_train_steps=o.num_train_steps, num_inference_steps=o.num_inference_steps,
-            beta_schedule=o.beta_schedule, sampler=o.sampler, clip_sample=o.clip_sample,
+            num_train_steps=o.num_train_steps,
+            num_inference_steps=o.num_inference_steps,
+            beta_schedule=o.beta_schedule,
+            sampler=o.sampler,
+            clip_sample=o.clip_sample,
         )
     if isinstance(o, CFMConfig):
-        return CFMObjective(num_inference_steps=o.num_inference_steps, beta_a=o.beta_a,
-                            beta_b=o.beta_b)
+        return CFMObjective(
+            num_inference_steps=o.num_inference_steps, beta_a=o.beta_a, beta_b=o.beta_b
+        )
     raise TypeError(f"unknown objective config {type(o).__name__}")
 
 
@@ -114,13 +129,17 @@ class GenerativePolicy(Policy):
         y0 = torch.cat(parts, dim=-1)
         per_element = self.objective.loss(self.backbone, y0, self.encode(batch))
         loss = per_element.mean()
-        info = {"loss": loss.item(), "action_loss": per_element[..., : self.action_dim].mean().item()}
+        info = {
+            "loss": loss.item(),
+            "action_loss": per_element[..., : self.action_dim].mean().item(),
+        }
         if self.has_beliefs:
             info["predicate_loss"] = per_element[..., self.action_dim :].mean().item()
         return loss, info
 
-    def sample(self, batch: Batch, generator: torch.Generator | None = None
-               ) -> tuple[torch.Tensor, torch.Tensor | None]:
+    def sample(
+        self, batch: Batch, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
         cond = self.encode(batch)
         shape = (cond.shape[0], self.config.horizon, self.channels)
         y = self.objective.sample(self.backbone, cond, shape, generator)
@@ -137,16 +156,21 @@ class PredicateOnlyPolicy(Policy):
 
     def __init__(self, config: PredicateOnlyConfig):
         super().__init__(config)
-        self.head = PredicateHead(self.encoder.output_dim, config.horizon,
-                                  len(config.predicate_names), config.head_hidden_dims)
+        self.head = PredicateHead(
+            self.encoder.output_dim,
+            config.horizon,
+            len(config.predicate_names),
+            config.head_hidden_dims,
+        )
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         logits = self.head(self.encode(batch))
         loss = F.binary_cross_entropy_with_logits(logits, batch["predicates"])
         return loss, {"loss": loss.item(), "predicate_loss": loss.item()}
 
-    def sample(self, batch: Batch, generator: torch.Generator | None = None
-               ) -> tuple[None, torch.Tensor]:
+    def sample(
+        self, batch: Batch, generator: torch.Generator | None = None
+    ) -> tuple[None, torch.Tensor]:
         return None, torch.sigmoid(self.head(self.encode(batch)))
 
 
@@ -158,19 +182,27 @@ class MultiTaskPolicy(Policy):
         self.action_dim = self.channels = config.action_dim
         self.backbone = build_backbone(config, self.action_dim, self.encoder.output_dim)
         self.objective = build_objective(config)
-        self.head = PredicateHead(self.encoder.output_dim, config.horizon,
-                                  len(config.predicate_names), config.head_hidden_dims)
+        self.head = PredicateHead(
+            self.encoder.output_dim,
+            config.horizon,
+            len(config.predicate_names),
+            config.head_hidden_dims,
+        )
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         cond = self.encode(batch)
         action_loss = self.objective.loss(self.backbone, batch["action"], cond).mean()
         predicate_loss = F.binary_cross_entropy_with_logits(self.head(cond), batch["predicates"])
         loss = action_loss + self.config.predicate_loss_weight * predicate_loss
-        return loss, {"loss": loss.item(), "action_loss": action_loss.item(),
-                      "predicate_loss": predicate_loss.item()}
+        return loss, {
+            "loss": loss.item(),
+            "action_loss": action_loss.item(),
+            "predicate_loss": predicate_loss.item(),
+        }
 
-    def sample(self, batch: Batch, generator: torch.Generator | None = None
-               ) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample(
+        self, batch: Batch, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         cond = self.encode(batch)
         shape = (cond.shape[0], self.config.horizon, self.action_dim)
         actions = self.objective.sample(self.backbone, cond, shape, generator)

@@ -19,14 +19,17 @@ class Conv1dBlock(nn.Sequential):
 class FiLMResidualBlock(nn.Module):
     """Two conv blocks; the condition gives a per-channel scale and bias between them."""
 
-    def __init__(self, in_channels: int, out_channels: int, cond_dim: int, kernel_size: int,
-                 n_groups: int):
+    def __init__(
+        self, in_channels: int, out_channels: int, cond_dim: int, kernel_size: int, n_groups: int
+    ):
         super().__init__()
         self.block1 = Conv1dBlock(in_channels, out_channels, kernel_size, n_groups)
         self.block2 = Conv1dBlock(out_channels, out_channels, kernel_size, n_groups)
         self.film = nn.Sequential(nn.SiLU(), nn.Linear(cond_dim, out_channels * 2))
         self.residual = (
-            nn.Conv1d(in_channels, out_channels, 1) if in_channels != out_channels else nn.Identity()
+            nn.Conv1d(in_channels, out_channels, 1)
+            if in_channels != out_channels
+            else nn.Identity()
         )
 
     def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
@@ -37,7 +40,7 @@ class FiLMResidualBlock(nn.Module):
 
 
 class ConditionalUnet1D(nn.Module):
-    """eps/velocity network over a [B, H, input_dim] trajectory, conditioned on [B, global_cond_dim]."""
+    """eps/velocity network over a [B, H, input_dim] trajectory, conditioned on [B, cond_dim]."""
 
     def __init__(
         self,
@@ -55,36 +58,47 @@ class ConditionalUnet1D(nn.Module):
         self.down = nn.ModuleList()
         for i, (w_in, w_out) in enumerate(zip(widths[:-1], widths[1:], strict=True)):
             last = i == len(down_dims) - 1
-            self.down.append(nn.ModuleList([
-                FiLMResidualBlock(w_in, w_out, cond_dim, kernel_size, n_groups),
-                FiLMResidualBlock(w_out, w_out, cond_dim, kernel_size, n_groups),
-                nn.Conv1d(w_out, w_out, 3, 2, 1) if not last else nn.Identity(),
-            ]))
+            self.down.append(
+                nn.ModuleList(
+                    [
+                        FiLMResidualBlock(w_in, w_out, cond_dim, kernel_size, n_groups),
+                        FiLMResidualBlock(w_out, w_out, cond_dim, kernel_size, n_groups),
+                        nn.Conv1d(w_out, w_out, 3, 2, 1) if not last else nn.Identity(),
+                    ]
+                )
+            )
         mid = down_dims[-1]
-        self.mid = nn.ModuleList([
-            FiLMResidualBlock(mid, mid, cond_dim, kernel_size, n_groups),
-            FiLMResidualBlock(mid, mid, cond_dim, kernel_size, n_groups),
-        ])
+        self.mid = nn.ModuleList(
+            [
+                FiLMResidualBlock(mid, mid, cond_dim, kernel_size, n_groups),
+                FiLMResidualBlock(mid, mid, cond_dim, kernel_size, n_groups),
+            ]
+        )
         self.up = nn.ModuleList()
         reversed_dims = list(reversed(down_dims))
         for w_in, w_out in zip(reversed_dims[:-1], reversed_dims[1:], strict=True):
-            self.up.append(nn.ModuleList([
-                FiLMResidualBlock(w_in * 2, w_out, cond_dim, kernel_size, n_groups),
-                FiLMResidualBlock(w_out, w_out, cond_dim, kernel_size, n_groups),
-                nn.ConvTranspose1d(w_out, w_out, 4, 2, 1),
-            ]))
+            self.up.append(
+                nn.ModuleList(
+                    [
+                        FiLMResidualBlock(w_in * 2, w_out, cond_dim, kernel_size, n_groups),
+                        FiLMResidualBlock(w_out, w_out, cond_dim, kernel_size, n_groups),
+                        nn.ConvTranspose1d(w_out, w_out, 4, 2, 1),
+                    ]
+                )
+            )
         self.final = nn.Sequential(
             Conv1dBlock(down_dims[0], down_dims[0], kernel_size, n_groups),
             nn.Conv1d(down_dims[0], input_dim, 1),
         )
         self.downsamples = len(down_dims) - 1
 
-    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
-                ) -> torch.Tensor:
+    def forward(
+        self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
+    ) -> torch.Tensor:
         """sample [B, H, input_dim], timestep [B], global_cond [B, D] -> [B, H, input_dim]."""
-        if not torch.jit.is_tracing() and sample.shape[1] % (2 ** self.downsamples):
+        if not torch.jit.is_tracing() and sample.shape[1] % (2**self.downsamples):
             raise ValueError(
-                f"horizon {sample.shape[1]} must be divisible by {2 ** self.downsamples} "
+                f"horizon {sample.shape[1]} must be divisible by {2**self.downsamples} "
                 f"for a UNet with {self.downsamples + 1} levels"
             )
         cond = torch.cat([self.time_embedding(timestep), global_cond], dim=-1)

@@ -1,4 +1,4 @@
-"""`pacts train --config run.yaml [--set train.steps=500 policy.backbone.kind=transformer] [--resume]`."""
+"""`pacts train --config run.yaml [--set train.steps=500 ...] [--resume]` and `pacts export`."""
 
 import argparse
 from pathlib import Path
@@ -53,8 +53,13 @@ def run_train(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("train", help="train a policy on a LeRobot v3 dataset")
     parser.add_argument("--config", help="run config YAML (see configs/)")
-    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
-                        help="dotted overrides, e.g. train.steps=500")
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="dotted overrides, e.g. train.steps=500",
+    )
     parser.add_argument("--resume", action="store_true", help="continue from <output>/last")
     parser.set_defaults(func=run_train)
 
@@ -69,8 +74,12 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def register_export(subparsers) -> None:
-    parser = subparsers.add_parser("export", help="copy a checkpoint for deployment (no training state)")
+    parser = subparsers.add_parser(
+        "export", help="copy a checkpoint for deployment (no training state)"
+    )
     parser.add_argument("checkpoint", help="checkpoint directory, e.g. runs/pack_red/last")
     parser.add_argument("output", help="where to write the deployment checkpoint")
-    parser.add_argument("--float32", action="store_true", help="keep float32 weights (default: float16)")
+    parser.add_argument(
+        "--float32", action="store_true", help="keep float32 weights (default: float16)"
+    )
     parser.set_defaults(func=run_export)

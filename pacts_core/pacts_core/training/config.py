@@ -73,7 +73,9 @@ class RunConfig:
         if isinstance(self.train, dict):
             self.train = TrainConfig(**self.train)
         if self.approach not in APPROACHES:
-            raise ValueError(f"unknown approach {self.approach!r}; expected one of {sorted(APPROACHES)}")
+            raise ValueError(
+                f"unknown approach {self.approach!r}; expected one of {sorted(APPROACHES)}"
+            )
         if not self.dataset:
             raise ValueError("RunConfig.dataset is required")
         if not self.output:

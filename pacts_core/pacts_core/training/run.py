@@ -24,18 +24,32 @@ def trainer_from_source(run: RunConfig, source: EpisodeSource) -> Trainer:
         "state": MinMaxNormalizer.fit(np.concatenate([e.state for e in source.episodes])),
         "action": MinMaxNormalizer.fit(np.concatenate([e.action for e in source.episodes])),
     }
-    dataset = WindowDataset(source.episodes, config.observation.n_obs_steps, config.horizon,
-                            normalizers["state"], normalizers["action"])
+    dataset = WindowDataset(
+        source.episodes,
+        config.observation.n_obs_steps,
+        config.horizon,
+        normalizers["state"],
+        normalizers["action"],
+    )
     skill = run.skill or (source.tasks[0] if len(source.tasks) == 1 else "")
-    metadata = {"skill": skill, "state_names": source.state_names,
-                "action_names": source.action_names, "fps": source.fps, "dataset": run.dataset}
+    metadata = {
+        "skill": skill,
+        "state_names": source.state_names,
+        "action_names": source.action_names,
+        "fps": source.fps,
+        "dataset": run.dataset,
+    }
     return Trainer(config, run.train, dataset, normalizers, metadata, run.output)
 
 
 def trainer_from_run(run: RunConfig) -> Trainer:
     from pacts_core.data.lerobot import LeRobotDataset  # deferred: pyarrow/av import is slow
 
-    source = load_episodes(LeRobotDataset(run.dataset), run.state_key, run.action_key,
-                           run.predicate_key if run.approach != "action_only" else None,
-                           run.image_key)
+    source = load_episodes(
+        LeRobotDataset(run.dataset),
+        run.state_key,
+        run.action_key,
+        run.predicate_key if run.approach != "action_only" else None,
+        run.image_key,
+    )
     return trainer_from_source(run, source)

@@ -1,4 +1,4 @@
-"""The training loop: AdamW, cosine schedule with warm-up, EMA, clipping, checkpoints, resume, DDP."""
+"""The training loop: AdamW, cosine warm-up schedule, EMA, clipping, checkpoints, resume, DDP."""
 
 import json
 import os
@@ -34,8 +34,9 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def batch_indices(num_samples: int, batch_size: int, seed: int, step: int, rank: int,
-                  world_size: int) -> torch.Tensor:
+def batch_indices(
+    num_samples: int, batch_size: int, seed: int, step: int, rank: int, world_size: int
+) -> torch.Tensor:
     """A pure function of (seed, step): resume and DDP see exactly the batches of one long run."""
     generator = torch.Generator().manual_seed(seed * 1_000_003 + step)
     indices = torch.randint(num_samples, (batch_size,), generator=generator)
@@ -44,20 +45,29 @@ def batch_indices(num_samples: int, batch_size: int, seed: int, step: int, rank:
 
 def ema_average(decay_max: float):
     """A multi-tensor EMA update whose decay ramps up as (1 + n) / (10 + n), capped."""
-    def average(ema: list[torch.Tensor], current: list[torch.Tensor], num_averaged: torch.Tensor
-                ) -> None:
+
+    def average(
+        ema: list[torch.Tensor], current: list[torch.Tensor], num_averaged: torch.Tensor
+    ) -> None:
         n = float(num_averaged)
         decay = min(decay_max, (1.0 + n) / (10.0 + n))  # early EMA must not stay stuck at init
         torch._foreach_lerp_(ema, current, 1.0 - decay)
+
     return average
 
 
 class Trainer:
     """Trains one policy on one WindowDataset and writes checkpoints under `output`."""
 
-    def __init__(self, policy_config: PolicyConfig, train_config: TrainConfig, dataset: WindowDataset,
-                 normalizers: dict[str, MinMaxNormalizer], metadata: dict[str, Any],
-                 output: str | Path):
+    def __init__(
+        self,
+        policy_config: PolicyConfig,
+        train_config: TrainConfig,
+        dataset: WindowDataset,
+        normalizers: dict[str, MinMaxNormalizer],
+        metadata: dict[str, Any],
+        output: str | Path,
+    ):
         self.train_config = train_config
         self.dataset = dataset
         self.normalizers = normalizers
@@ -69,24 +79,35 @@ class Trainer:
         self.rank = dist.get_rank() if self.distributed else 0
         self.world_size = dist.get_world_size() if self.distributed else 1
         if train_config.batch_size % self.world_size:
-            raise ValueError(f"batch_size {train_config.batch_size} is not divisible by "
-                             f"{self.world_size} ranks")
+            raise ValueError(
+                f"batch_size {train_config.batch_size} is not divisible by {self.world_size} ranks"
+            )
         seed_everything(train_config.seed)  # same initial weights on every rank
         self.policy: Policy = make_policy(policy_config)
         self.model = DistributedDataParallel(self.policy) if self.distributed else self.policy
-        self.ema = AveragedModel(self.policy, multi_avg_fn=ema_average(train_config.ema_decay),
-                                 use_buffers=True)
-        self.optimizer = torch.optim.AdamW(self.policy.parameters(), lr=train_config.lr,
-                                           betas=train_config.betas,
-                                           weight_decay=train_config.weight_decay, foreach=True)
+        self.ema = AveragedModel(
+            self.policy, multi_avg_fn=ema_average(train_config.ema_decay), use_buffers=True
+        )
+        self.optimizer = torch.optim.AdamW(
+            self.policy.parameters(),
+            lr=train_config.lr,
+            betas=train_config.betas,
+            weight_decay=train_config.weight_decay,
+            foreach=True,
+        )
         self.scheduler = get_cosine_schedule_with_warmup(
-            self.optimizer, train_config.warmup_steps, train_config.steps)
+            self.optimizer, train_config.warmup_steps, train_config.steps
+        )
         self.step = 0
         torch.manual_seed(train_config.seed + 7919 * self.rank)  # distinct noise per rank
 
     def checkpoint_config(self) -> dict[str, Any]:
-        return {**self.metadata, "policy": self.policy.config.to_dict(),
-                "train": asdict(self.train_config), "step": self.step}
+        return {
+            **self.metadata,
+            "policy": self.policy.config.to_dict(),
+            "train": asdict(self.train_config),
+            "step": self.step,
+        }
 
     def normalizer_tensors(self) -> dict[str, torch.Tensor]:
         tensors: dict[str, torch.Tensor] = {}
@@ -97,23 +118,38 @@ class Trainer:
     def save(self) -> Path:
         opt_tensors, opt_json = optimizer_to_flat(self.optimizer.state_dict())
         training = {
-            "tensors": {**{f"model.{k}": v for k, v in self.policy.state_dict().items()},
-                        **{f"ema.{k}": v for k, v in self.ema.state_dict().items()},
-                        **opt_tensors, "rng.torch": torch.get_rng_state()},
-            "json": {"optimizer": opt_json, "scheduler": self.scheduler.state_dict(),
-                     "step": self.step},
+            "tensors": {
+                **{f"model.{k}": v for k, v in self.policy.state_dict().items()},
+                **{f"ema.{k}": v for k, v in self.ema.state_dict().items()},
+                **opt_tensors,
+                "rng.torch": torch.get_rng_state(),
+            },
+            "json": {
+                "optimizer": opt_json,
+                "scheduler": self.scheduler.state_dict(),
+                "step": self.step,
+            },
         }
-        kwargs = dict(config=self.checkpoint_config(), weights=self.ema.module.state_dict(),
-                      normalizers=self.normalizer_tensors(), training=training)
+        kwargs = dict(
+            config=self.checkpoint_config(),
+            weights=self.ema.module.state_dict(),
+            normalizers=self.normalizer_tensors(),
+            training=training,
+        )
         last = write_checkpoint(self.output / "last", **kwargs)
-        if self.step % self.train_config.checkpoint_every == 0 or self.step == self.train_config.steps:
+        if (
+            self.step % self.train_config.checkpoint_every == 0
+            or self.step == self.train_config.steps
+        ):
             write_checkpoint(self.output / "checkpoints" / f"step_{self.step:07d}", **kwargs)
         return last
 
     def resume(self, path: str | Path) -> None:
         data = read_checkpoint(path, with_training=True)
         tensors, meta = data["training"]["tensors"], data["training"]["json"]
-        self.policy.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+        self.policy.load_state_dict(
+            {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}
+        )
         self.ema.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("ema.")})
         self.optimizer.load_state_dict(optimizer_from_flat(tensors, meta["optimizer"]))
         self.scheduler.load_state_dict(meta["scheduler"])
@@ -122,12 +158,15 @@ class Trainer:
 
     def train_step(self) -> dict[str, float]:
         cfg = self.train_config
-        idx = batch_indices(len(self.dataset), cfg.batch_size, cfg.seed, self.step, self.rank,
-                            self.world_size)
+        idx = batch_indices(
+            len(self.dataset), cfg.batch_size, cfg.seed, self.step, self.rank, self.world_size
+        )
         loss, info = self.model(self.dataset.__getitems__(idx.tolist()))
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        info["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.grad_clip))
+        info["grad_norm"] = float(
+            torch.nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.grad_clip)
+        )
         self.optimizer.step()
         self.scheduler.step()
         self.ema.update_parameters(self.policy)
@@ -139,14 +178,22 @@ class Trainer:
         end = min(stop_at or self.train_config.steps, self.train_config.steps)
         history = []
         self.policy.train()
-        bar = tqdm(total=end, initial=self.step, desc="train", disable=self.rank != 0,
-                   dynamic_ncols=True, mininterval=1.0)
+        bar = tqdm(
+            total=end,
+            initial=self.step,
+            desc="train",
+            disable=self.rank != 0,
+            dynamic_ncols=True,
+            mininterval=1.0,
+        )
         while self.step < end:
             info = self.train_step()
             history.append(info)
             bar.update(1)
             bar.set_postfix(loss=f"{info['loss']:.4f}", lr=f"{self.scheduler.get_last_lr()[0]:.1e}")
-            if self.rank == 0 and (self.step % self.train_config.checkpoint_every == 0 or self.step == end):
+            if self.rank == 0 and (
+                self.step % self.train_config.checkpoint_every == 0 or self.step == end
+            ):
                 self.save()
         bar.close()
         if self.rank == 0:

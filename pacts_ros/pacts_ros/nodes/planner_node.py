@@ -1,15 +1,15 @@
 """planner_node: plan-execute-check-replan over PDDL, with the skills' beliefs as its state.
 
-    ros2 run pacts_ros planner_node --ros-args --params-file config/cube_packing.yaml
-    ros2 service call /planner/set_goal pacts_interfaces/srv/SetGoal "{goal: '(packed red)'}"
+ros2 run pacts_ros planner_node --ros-args --params-file config/cube_packing.yaml
+ros2 service call /planner/set_goal pacts_interfaces/srv/SetGoal "{goal: '(packed red)'}"
 """
 
 import sys
 import time
 
 import yaml
-
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
+
 from pacts_ros.backend import Node, qos_profile_latched, rclpy
 from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
@@ -44,7 +44,9 @@ class PlannerNode(Node):
         super().__init__("planner")
         domain = self.declare_parameter("domain", "pddl/cube_packing/domain.pddl").value
         problem = self.declare_parameter("problem", "pddl/cube_packing/problem.pddl").value
-        skills = parse_skills(self.declare_parameter("skills", "config/cube_packing_skills.yaml").value)
+        skills = parse_skills(
+            self.declare_parameter("skills", "config/cube_packing_skills.yaml").value
+        )
         config = ExecutorConfig(
             engine=self.declare_parameter("engine", "pyperplan").value,
             threshold=self.declare_parameter("threshold", 0.5).value,
@@ -60,9 +62,12 @@ class PlannerNode(Node):
         if config.state_source == "oracle":
             self.create_subscription(PredicateState, "/oracle/predicates", self.on_oracle, 10)
         self.executor_ = Executor(
-            problem=self.problem, skills={s: spec["action"] for s, spec in skills.items()},
-            handles=self.handles, config=config,
-            oracle=(lambda: self.oracle) if config.state_source == "oracle" else None)
+            problem=self.problem,
+            skills={s: spec["action"] for s, spec in skills.items()},
+            handles=self.handles,
+            config=config,
+            oracle=(lambda: self.oracle) if config.state_source == "oracle" else None,
+        )
         self.status_pub = self.create_publisher(PlanStatus, "/planner/status", qos_profile_latched)
         self.state_pub = self.create_publisher(PredicateState, "/planner/symbolic_state", 10)
         self.create_service(SetGoal, "/planner/set_goal", self.on_set_goal)
@@ -70,8 +75,10 @@ class PlannerNode(Node):
         self.create_service(Trigger, "/planner/reset_state", self.on_reset_state)
         self.create_timer(1.0 / tick_hz, self.on_tick)
         self.publish_status("ready")
-        self.get_logger().info(f"planner ready: {len(skills)} skills, engine {config.engine}, "
-                               f"state from {config.state_source}")
+        self.get_logger().info(
+            f"planner ready: {len(skills)} skills, engine {config.engine}, "
+            f"state from {config.state_source}"
+        )
 
     def on_oracle(self, msg) -> None:
         try:
@@ -111,9 +118,13 @@ class PlannerNode(Node):
     def on_tick(self) -> None:
         self.flush(self.executor_.tick(time.monotonic()))
         state = self.executor_.symbolic_state
-        self.state_pub.publish(PredicateState(
-            header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
-            names=list(state), values=[bool(v) for v in state.values()]))
+        self.state_pub.publish(
+            PredicateState(
+                header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
+                names=list(state),
+                values=[bool(v) for v in state.values()],
+            )
+        )
 
     def flush(self, events) -> None:
         for event in events:
@@ -122,10 +133,18 @@ class PlannerNode(Node):
 
     def publish_status(self, message: str) -> None:
         ex = self.executor_
-        self.status_pub.publish(PlanStatus(
-            header=Header(stamp=self.get_clock().now().to_msg(), frame_id=""), goal=ex.goal,
-            state=int(ex.status), plan=list(ex.plan), step=min(ex.step, len(ex.plan)),
-            active_skill=ex.active_skill, replans=ex.replans, message=message))
+        self.status_pub.publish(
+            PlanStatus(
+                header=Header(stamp=self.get_clock().now().to_msg(), frame_id=""),
+                goal=ex.goal,
+                state=int(ex.status),
+                plan=list(ex.plan),
+                step=min(ex.step, len(ex.plan)),
+                active_skill=ex.active_skill,
+                replans=ex.replans,
+                message=message,
+            )
+        )
 
 
 def main(args=None):

@@ -8,8 +8,8 @@ import sys
 import time
 
 import numpy as np
-
 from pacts_core.inference import load_policy
+
 from pacts_ros.backend import Node, rclpy
 from pacts_ros.interfaces import msg_type
 from pacts_ros.nodes.skill_runner import SkillRunner
@@ -40,8 +40,10 @@ class SkillNode(Node):
         if sampler_steps > 0:
             policy.set_sampler_steps(sampler_steps)
         if policy.predicate_names == [] or policy.config.approach not in ("pacts",):
-            raise ValueError(f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
-                             "skill_node runs PACTS skills (actions and beliefs)")
+            raise ValueError(
+                f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
+                "skill_node runs PACTS skills (actions and beliefs)"
+            )
         for _ in range(3):  # TorchScript optimises on its first calls: pay that before any goal
             policy.sample(np.zeros((policy.n_obs_steps, policy.state_dim), np.float32))
         self.runner = SkillRunner(policy, execute_steps=execute_steps)
@@ -53,8 +55,10 @@ class SkillNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self.latencies: list[float] = []
         self.sample_times: list[float] = []
-        self.get_logger().info(f"skill {self.skill} from {checkpoint}: horizon {policy.horizon}, "
-                               f"{len(policy.predicate_names)} predicates, execute {execute_steps}")
+        self.get_logger().info(
+            f"skill {self.skill} from {checkpoint}: horizon {policy.horizon}, "
+            f"{len(policy.predicate_names)} predicates, execute {execute_steps}"
+        )
 
     def on_enable(self, request, response):
         self.runner.enable(bool(request.data))
@@ -74,15 +78,26 @@ class SkillNode(Node):
         stamp = self.get_clock().now().to_msg()
         policy = self.runner.policy
         horizon, dim = sample.actions.shape
-        self.action_pub.publish(ActionChunk(
-            header=Header(stamp=stamp, frame_id="world"), skill=self.skill, horizon=horizon,
-            action_dim=dim, actions=sample.actions.reshape(-1).astype(np.float32),
-            execute_steps=self.runner.execute_steps))
-        self.beliefs_pub.publish(PredicateBeliefs(
-            header=Header(stamp=stamp, frame_id="world"), skill=self.skill,
-            names=policy.predicate_names, horizon=horizon,
-            beliefs=sample.beliefs.reshape(-1).astype(np.float32),
-            next_state=[bool(b >= self.threshold) for b in sample.beliefs[0]]))
+        self.action_pub.publish(
+            ActionChunk(
+                header=Header(stamp=stamp, frame_id="world"),
+                skill=self.skill,
+                horizon=horizon,
+                action_dim=dim,
+                actions=sample.actions.reshape(-1).astype(np.float32),
+                execute_steps=self.runner.execute_steps,
+            )
+        )
+        self.beliefs_pub.publish(
+            PredicateBeliefs(
+                header=Header(stamp=stamp, frame_id="world"),
+                skill=self.skill,
+                names=policy.predicate_names,
+                horizon=horizon,
+                beliefs=sample.beliefs.reshape(-1).astype(np.float32),
+                next_state=[bool(b >= self.threshold) for b in sample.beliefs[0]],
+            )
+        )
         self.latencies.append(sample.latency_s)
         self.sample_times.append(time.monotonic())
 
@@ -91,18 +106,25 @@ class SkillNode(Node):
         recent = [t for t in self.sample_times if now - t <= 5.0]
         self.sample_times = recent
         latencies, self.latencies = self.latencies[-50:], []
-        values = {"enabled": str(self.runner.enabled), "samples": str(self.runner.samples),
-                  "sample_rate_hz": f"{len(recent) / 5.0:.2f}",
-                  "control_rate_hz": f"{len(recent) * self.runner.execute_steps / 5.0:.2f}"}
+        values = {
+            "enabled": str(self.runner.enabled),
+            "samples": str(self.runner.samples),
+            "sample_rate_hz": f"{len(recent) / 5.0:.2f}",
+            "control_rate_hz": f"{len(recent) * self.runner.execute_steps / 5.0:.2f}",
+        }
         if latencies:
             values["inference_ms_median"] = f"{1000 * float(np.median(latencies)):.2f}"
             values["inference_ms_max"] = f"{1000 * max(latencies):.2f}"
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f"{self.get_name()}: skill {self.skill}",
-                                  message="running" if self.runner.enabled else "idle",
-                                  hardware_id=self.skill,
-                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        self.diagnostics_pub.publish(DiagnosticArray(
-            header=Header(stamp=self.get_clock().now().to_msg()), status=[status]))
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK,
+            name=f"{self.get_name()}: skill {self.skill}",
+            message="running" if self.runner.enabled else "idle",
+            hardware_id=self.skill,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+        self.diagnostics_pub.publish(
+            DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[status])
+        )
 
 
 def main(args=None):

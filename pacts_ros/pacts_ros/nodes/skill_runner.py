@@ -5,7 +5,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-
 from pacts_core.inference import SkillPolicy
 
 
@@ -41,8 +40,10 @@ class SkillRunner:
         """Adds one observation; returns a fresh sample when one is due."""
         state = np.asarray(state, dtype=np.float32)
         if state.shape != (self.policy.state_dim,):
-            raise ValueError(f"observation has {state.shape[0] if state.ndim == 1 else state.shape} "
-                             f"values; skill '{self.policy.skill}' expects {self.policy.state_dim}")
+            raise ValueError(
+                f"observation has {state.shape[0] if state.ndim == 1 else state.shape} "
+                f"values; skill '{self.policy.skill}' expects {self.policy.state_dim}"
+            )
         if not np.all(np.isfinite(state)):
             raise ValueError("observation contains NaN or infinity")
         while len(self.history) < self.history.maxlen - 1:

@@ -13,11 +13,13 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import shapely
+import shapely.ops
 from pacts_core.data.lerobot import LeRobotWriter
 from tqdm import tqdm
 
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
-from sim_bridge.experts.push_barrier_paths import shortest_path, targets_along
+from sim_bridge.experts.push_barrier_paths import ramped_targets_along, shortest_path
 from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
 
 SKILLS = ("open_barrier", "align_t", "align_l")
@@ -34,6 +36,7 @@ class PushBarrierExpertConfig:
     gap_clearance: float = 10.0  # px between a block and the barrier at the gap waypoints
     gap_edge_margin: float = 20.0  # px kept between a block and the gap's edges there
     pre_gap_tolerance: float = 10.0  # px of keypoint error at which the pre-gap pose is reached
+    press_depth: float = 5.0  # px by which the agent's disc overlaps the button when it stops
     patience: int = 6  # pushes without gain before an aligned (>= 0.95) block is accepted
     planner: PushPlannerConfig = field(default_factory=PushPlannerConfig)
 
@@ -42,6 +45,8 @@ class PushBarrierExpertConfig:
             raise ValueError(f"finish_coverage must be in (0, 1], got {self.finish_coverage}")
         if self.gap_clearance < 0 or self.gap_edge_margin < 0:
             raise ValueError("gap_clearance and gap_edge_margin must be >= 0")
+        if self.press_depth <= 0:
+            raise ValueError(f"press_depth must be positive, got {self.press_depth}")
         if self.pre_gap_tolerance <= 0 or self.patience < 1:
             raise ValueError("pre_gap_tolerance must be positive and patience >= 1")
 
@@ -166,7 +171,14 @@ class PushBarrierExpert:
         lay = self.env.layout
         obstacles = list(self.planner.obstacles(world).values())
         path = shortest_path(self._target, lay.button_center, obstacles, 0.0, lay.size)
-        targets = targets_along(path, self.config.planner.travel_speed)
+        # Stop, at rest, where the agent's disc overlaps the pad by press_depth: any overlap
+        # presses it, and the barrier opens with the agent already slow.
+        line = shapely.LineString(path)
+        zone = shapely.box(*world.button_box).buffer(lay.agent_radius - self.config.press_depth)
+        entry = min(line.project(shapely.Point(c)) for c in line.intersection(zone).coords)
+        path = shapely.get_coordinates(shapely.ops.substring(line, 0.0, entry))
+        cfg = self.config.planner
+        targets = ramped_targets_along(path, cfg.travel_speed, cfg.accel, 0.0, 0.0, cfg.turn_accel)
         self._queue.extend(targets if targets else [self._target])
 
     def _gap_waypoints(self, block: str) -> tuple[np.ndarray, np.ndarray]:

@@ -109,25 +109,59 @@ def targets_along(points: list[np.ndarray], speed: float) -> list[np.ndarray]:
 
 
 def ramped_targets_along(
-    points: list[np.ndarray], speed: float, accel: float, start_speed: float, end_speed: float
+    points: list[np.ndarray],
+    speeds: float | list[float],
+    accel: float,
+    start_speed: float,
+    end_speed: float,
+    turn_accel: float | None = None,
 ) -> list[np.ndarray]:
-    """Targets along the polyline whose spacing (the commanded speed, px per step) changes by
-    at most `accel` per step: from `start_speed`, at most `speed`, braking to `end_speed`."""
-    if speed <= 0 or accel <= 0:
-        raise ValueError(f"speed and accel must be positive, got {speed}, {accel}")
+    """Targets along the polyline with a bounded change of commanded velocity.
+
+    The spacing of the targets (the commanded speed, px per step) starts at `start_speed`,
+    stays within the segment's entry of `speeds` (one per segment, or one for all), changes
+    by at most `accel` per step, and brakes in time for `end_speed` at the end and, with
+    `turn_accel`, for each corner: a turn by angle a is taken at most at turn_accel /
+    (2 sin(a / 2)), so that the velocity vector jumps by at most turn_accel there."""
     pts = np.asarray(points, dtype=float)
+    count = len(pts) - 1
+    limits = np.broadcast_to(np.asarray(speeds, dtype=float), (max(count, 0),))
+    if accel <= 0 or np.any(limits <= 0) or (turn_accel is not None and turn_accel <= 0):
+        raise ValueError(
+            f"speeds, accel and turn_accel must be positive: {speeds}, {accel}, {turn_accel}"
+        )
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    keep = np.concatenate([[True], seg > 1e-9])
-    pts, seg = pts[keep], seg[seg > 1e-9]
+    keep = seg > 1e-9
+    pts = np.concatenate([pts[:1], pts[1:][keep]])
+    seg, limits = seg[keep], limits[keep]
     total = float(seg.sum())
     if total < 1e-9:
         return []
     along = np.concatenate([[0.0], np.cumsum(seg)])
+    # Speed caps ahead: every corner (the slower of the turn limit and the next segment's
+    # limit), and the end.
+    caps = []
+    heading = np.diff(pts, axis=0) / seg[:, None]
+    for k in range(1, len(seg)):
+        cap = limits[k]
+        if turn_accel is not None:
+            half_turn = np.sqrt(max(0.0, (1.0 - float(heading[k - 1] @ heading[k])) / 2.0))
+            if half_turn > 1e-9:
+                cap = min(cap, turn_accel / (2.0 * half_turn))
+        caps.append((along[k], cap))
+    caps.append((total, end_speed))
     wanted, s, v = [], 0.0, start_speed
-    slowest = min(accel, speed)  # never stall short of the end
+    slowest = min(accel, float(limits.min()))  # never stall short of the end
     while total - s > 1e-9:
-        brake = np.sqrt(end_speed**2 + 2.0 * accel * (total - s))
-        v = max(min(speed, v + accel, brake), slowest)
+        here = int(np.searchsorted(along, s, side="right")) - 1
+        # Either the step stays within cap c when it reaches the cap's point, or it ends short
+        # of it slow enough to brake there in whole steps: v^2 + 2 a v <= c^2 + 2 a (at - s).
+        brake = min(
+            max(c, np.sqrt(accel * accel + c * c + 2.0 * accel * (at - s)) - accel)
+            for at, c in caps
+            if at > s + 1e-9
+        )
+        v = max(min(limits[min(here, len(limits) - 1)], v + accel, brake), slowest)
         s = min(total, s + v)
         wanted.append(s)
     xs = np.interp(wanted, along, pts[:, 0])

@@ -36,6 +36,7 @@ class PushPlannerConfig:
     approach_speed: float = 12.0  # px per control step on the last stretch to the contact
     travel_speed: float = 20.0  # px per control step in free space: the agent's speed bound
     accel: float = 6.0  # px per control step, per step: how fast the commanded speed may change
+    turn_accel: float = 12.0  # px per step: the most the commanded velocity may jump at a corner
     standoff: float = 4.0  # px between agent and block before a push starts
     obstacle_margin: float = 6.0  # px of clearance kept round blocks while travelling
     max_turn: float = 0.5  # rad between push direction and the inward normal
@@ -61,6 +62,7 @@ class PushPlannerConfig:
             "approach_speed",
             "travel_speed",
             "accel",
+            "turn_accel",
             "standoff",
             "max_length",
             "min_length",
@@ -202,13 +204,9 @@ class PushPlanner:
             exit_distance(obstacles[name], cand.start, cand.normal) + 1.0
         )
         free = shortest_path(lead[-1], outside, list(obstacles.values()), 0.0, self.layout.size)
-        travel = ramped_targets_along(
-            lead + free[1:], cfg.travel_speed, cfg.accel, 0.0, cfg.approach_speed
-        )
-        approach = ramped_targets_along(
-            [outside, cand.start], cfg.approach_speed, cfg.accel, cfg.approach_speed, cand.speed
-        )
-        return travel + approach
+        path = lead + free[1:] + [cand.start]
+        speeds = [cfg.travel_speed] * (len(path) - 2) + [cfg.approach_speed]
+        return ramped_targets_along(path, speeds, cfg.accel, 0.0, cand.speed, cfg.turn_accel)
 
     # ---- search --------------------------------------------------------------------------
     def plan(
