@@ -34,7 +34,7 @@ def test_registered_env_names_spaces_and_checker():
     env = gym.make("PACTS/PushBarrier-v0")
     obs, info = env.reset(seed=0)
     u = env.unwrapped
-    assert env.spec.max_episode_steps == 800
+    assert env.spec.max_episode_steps == 1000
     assert u.control_hz == pytest.approx(10.0)
     assert u.predicate_names == PREDICATES
     assert u.action_names == ["target_x", "target_y"]

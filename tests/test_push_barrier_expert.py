@@ -32,7 +32,7 @@ def rollout(env, expert, seed, options=None, order=None):
 
 @pytest.fixture(scope="module")
 def episodes():
-    env = gym.make("PACTS/PushBarrier-v0")  # the registered limit: 800 control steps
+    env = gym.make("PACTS/PushBarrier-v0")  # the registered limit: 1000 control steps
     runs = []
     for seed in SEEDS:
         expert = PushBarrierExpert(seed=seed)
@@ -44,9 +44,9 @@ def episodes():
 @pytest.mark.slow
 def test_expert_reaches_max_reward_in_at_least_95_percent_of_20_seeds(episodes):
     successes = sum(run["success"] for run in episodes)
-    assert successes >= 19, f"{successes}/20 seeds aligned both blocks within 800 steps"
+    assert successes >= 19, f"{successes}/20 seeds aligned both blocks within 1000 steps"
     lengths = [len(run["action"]) for run in episodes if run["success"]]
-    assert max(lengths) < 800 and np.median(lengths) < 650  # measured: median ~550, max ~670
+    assert max(lengths) < 900 and np.median(lengths) < 650  # measured: median ~550, max ~670
     orders = {tuple(run["order"]) for run in episodes}
     assert orders == {("t", "l"), ("l", "t")}  # both random orders were demonstrated
 

@@ -10,5 +10,5 @@ register(
 register(
     id="PACTS/PushBarrier-v0",
     entry_point="sim_bridge.envs.push_barrier:PushBarrierEnv",
-    max_episode_steps=800,
+    max_episode_steps=1000,
 )
