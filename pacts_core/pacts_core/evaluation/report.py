@@ -168,12 +168,13 @@ def coherence_table(groups) -> list[str]:
     return _table(header, rows)
 
 
-def predicate_table(groups) -> list[str]:
+def per_atom_table(groups, key: str) -> list[str]:
+    """One column per atom: the summary's per-atom `key` (f1_per_predicate, reached)."""
     names = None
     rows = []
     for setting, results in groups.items():
         for label, r in results.items():
-            per = r["summary"].get("f1_per_predicate")
+            per = r["summary"].get(key)
             if per is None:
                 continue
             names = r["predicate_names"]
@@ -181,7 +182,7 @@ def predicate_table(groups) -> list[str]:
                 [
                     setting_name(setting),
                     APPROACH_LABELS.get(label, label),
-                    *[f"{m:.3f}" for m in per["mean"]],
+                    *[f"{m:.3f}" if key != "reached" else f"{m:.2f}" for m in per["mean"]],
                 ]
             )
     if names is None:
@@ -416,7 +417,14 @@ def write_report(
     lines += [
         "## Macro F1 per atom",
         "",
-        *predicate_table(groups),
+        *per_atom_table(groups, "f1_per_predicate"),
+        "",
+        "## Atoms reached",
+        "",
+        "Fraction of episodes in which the oracle showed each atom at some step: how far the "
+        "policies get through the task, which a sparse reward does not show.",
+        "",
+        *per_atom_table(groups, "reached"),
         "",
         "## Targets",
         "",

@@ -75,6 +75,8 @@ def episode_metrics(
         recall=scores.recall,
         accuracy=scores.accuracy,
         f1_per_predicate=list(scores.f1_per_predicate),
+        # which atoms the episode ever made true: task progress that a sparse reward hides
+        reached=record.oracle.any(axis=0).astype(float).tolist(),
     )
     shape = record.chunk_oracle.shape
     row.update(_curves(record.chunk_beliefs, record.chunk_oracle, threshold))
@@ -105,7 +107,7 @@ def summarize(
     if not records:
         raise ValueError("no episodes to summarize")
     rows = [episode_metrics(r, rates, threshold) for r in records]
-    summary = _aggregate(rows, (*SCALARS, "f1_per_predicate", *CURVES))
+    summary = _aggregate(rows, (*SCALARS, "f1_per_predicate", "reached", *CURVES))
     if "baselines" in rows[0]:
         summary["baselines"] = {
             name: _aggregate([r["baselines"][name] for r in rows], CURVES)

@@ -1,0 +1,133 @@
+#!/usr/bin/env bash
+# The single-policy table on PushBarrier (state observations), end to end:
+#   1. record scripted-expert demonstrations      (pacts record-demos)
+#   2. train PACTS, action-only and multi-task for DDPM/CFM x UNet/Transformer, and one
+#      predicate-only model shared by every setting  (pacts train, configs/push_barrier/)
+#   3. evaluate each row over seeded rollouts      (pacts eval run)
+#   4. write docs/results/push_barrier.md and its PNGs  (pacts eval report)
+#
+# usage: bash scripts/push_barrier_table.sh [--smoke] [--report-only]
+#   --smoke        tiny budgets, everything under runs/push_barrier_table_smoke (a minute or two)
+#   --report-only  rebuild the report from the results already under the work folder
+# Finished stages are skipped when their outputs exist: delete the work folder
+# (runs/push_barrier_table) to start over. JOBS (default 2) trainings run at once.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+SMOKE=0
+REPORT_ONLY=0
+for arg in "$@"; do
+  case "$arg" in
+    --smoke) SMOKE=1 ;;
+    --report-only) REPORT_ONLY=1 ;;
+    *) echo "usage: $0 [--smoke] [--report-only]" >&2; exit 2 ;;
+  esac
+done
+
+PACTS=.venv/bin/pacts
+# One intra-op thread per process: two cores shared by several processes run far slower
+# with more (measured: a matmul 15x slower with 2 threads under load).
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+JOBS=${JOBS:-2}
+source configs/push_barrier/settings.env
+SETTINGS="ddpm_unet ddpm_transformer cfm_unet cfm_transformer"
+
+if [ "$SMOKE" = 1 ]; then
+  WORK=runs/push_barrier_table_smoke
+  DEMOS=2 TRAIN_STEPS=20 BATCH=16 SEEDS=2 MAX_STEPS=48
+  REPORT="$WORK/report/push_barrier.md"
+  NOTES=()
+else
+  WORK=runs/push_barrier_table
+  DEMOS=40 TRAIN_STEPS=1000 BATCH=64 SEEDS=7 MAX_STEPS=800
+  REPORT=docs/results/push_barrier.md
+  NOTES=(configs/push_barrier/report_notes.md)
+fi
+mkdir -p "$WORK/logs" "$WORK/results"
+TIMES="$WORK/stage_seconds.txt"
+
+stage() {  # stage NAME COMMAND...: runs it and appends its wall time to $TIMES
+  local name=$1 start=$SECONDS
+  shift
+  echo "== $name"
+  "$@"
+  echo "$name $((SECONDS - start))" >> "$TIMES"
+}
+
+record() {
+  [ -d "$WORK/demos" ] && return 0
+  "$PACTS" record-demos --env push_barrier --out "$WORK/demos" --episodes "$DEMOS" --seed 0
+}
+
+train_one() {  # train_one SETTING APPROACH
+  local setting=$1 approach=$2 out="$WORK/runs/$1/$2"
+  [ -f "$out/done" ] && return 0
+  local sets=("dataset=$WORK/demos" "output=$out" "train.steps=$TRAIN_STEPS"
+              "train.batch_size=$BATCH" "train.checkpoint_every=$TRAIN_STEPS")
+  if [ "$setting" != shared ]; then
+    local objective=${setting%_*} backbone=${setting#*_}
+    local b="BACKBONE_$backbone" o="OBJECTIVE_$objective"
+    sets+=("policy.backbone=${!b}" "policy.objective=${!o}")
+  fi
+  rm -rf "$out"
+  if "$PACTS" train --config "configs/push_barrier/$approach.yaml" --set "${sets[@]}" \
+      > "$WORK/logs/train_${setting}_${approach}.log" 2>&1; then
+    touch "$out/done"
+    echo "trained $setting $approach"
+  else
+    echo "training $setting $approach failed: see $WORK/logs/train_${setting}_${approach}.log" >&2
+    return 1
+  fi
+}
+export -f train_one
+export PACTS WORK TRAIN_STEPS BATCH BACKBONE_unet BACKBONE_transformer OBJECTIVE_ddpm OBJECTIVE_cfm
+
+train_all() {
+  { echo shared predicate_only
+    for s in $SETTINGS; do for a in pacts action_only multitask; do echo "$s $a"; done; done
+  } | xargs -P "$JOBS" -n 2 bash -c 'train_one "$@"' _
+}
+
+eval_all() {  # every row not yet evaluated, in one worker pool
+  local rows=() s
+  add_row() { [ -f "$WORK/results/$1.json" ] || rows+=(--row "$@"); }
+  for s in $SETTINGS; do
+    add_row "${s}_pacts" "$WORK/runs/$s/pacts/last"
+    add_row "${s}_pair" "$WORK/runs/$s/action_only/last" "$WORK/runs/shared/predicate_only/last"
+    add_row "${s}_multitask" "$WORK/runs/$s/multitask/last"
+  done
+  [ ${#rows[@]} -eq 0 ] && return 0
+  "$PACTS" eval run "${rows[@]}" --out-dir "$WORK/results" --env PACTS/PushBarrier-v0 \
+    --env-module sim_bridge.envs --max-steps "$MAX_STEPS" --seeds "$SEEDS" --workers 2
+}
+
+budget_note() {  # the measured wall time of every stage, as a Markdown note for the report
+  {
+    echo "### Measured wall time of this run"
+    echo
+    echo "$DEMOS demonstrations; every model trained $TRAIN_STEPS steps at batch $BATCH, $JOBS"
+    echo "trainings at once, one torch thread each; rollouts in 2 worker processes."
+    echo
+    echo "| stage | wall s |"
+    echo "|---|---|"
+    # a stage resumed over several invocations counts the sum of its parts
+    awk '!($1 in t) { order[n++] = $1 } { t[$1] += $2 }
+         END { for (i = 0; i < n; i++) printf "| %s | %d |\n", order[i], t[order[i]] }' "$TIMES"
+  } > "$WORK/budget.md"
+}
+
+report() {
+  budget_note
+  local notes=("$WORK/budget.md")
+  for n in "${NOTES[@]}"; do [ -f "$n" ] && notes+=("$n"); done
+  "$PACTS" eval report --results "$WORK/results" --out "$REPORT" \
+    --title "PushBarrier: the single-policy table" \
+    --command "bash scripts/push_barrier_table.sh" --notes "${notes[@]}"
+}
+
+if [ "$REPORT_ONLY" = 0 ]; then
+  stage record_demos record
+  stage train train_all
+  stage evaluate eval_all
+fi
+report
