@@ -1,9 +1,9 @@
 """PushBarrier speed: env step (state and pixel observations), renders and expert throughput,
 against bare pymunk physics.
 
-The baseline, measured in the same run on the same actions, is what no env can avoid: the
-agent's velocity set toward the target, then pymunk's `space.step` 10 times (one 10 Hz control
-step of 100 Hz physics).
+The baseline, measured in the same run on the same episode, is what no env can avoid: pymunk's
+`space.step` 10 times per control step (10 Hz control of 100 Hz physics), with the agent moved
+along the path it takes in the env (its velocity set once per control step).
 Run: .venv/bin/python benchmarks/bench_push_barrier.py [--repeats N]
 """
 
@@ -56,17 +56,21 @@ def main() -> None:
     n = len(actions)
     env = PushBarrierEnv()
     lay = env.layout
-    control_dt = lay.dt * lay.substeps
 
-    def bare_physics():
+    # The agent's path in the env, one position per control step, for the bare replay.
+    env.reset(seed=0)
+    path = [env.world.agent_position]
+    for a in actions:
+        env.step(a)
+        path.append(env.world.agent_position)
+    velocities = np.diff(np.array(path), axis=0) / (lay.dt * lay.substeps)
+
+    def bare_physics():  # the same agent path, as one velocity per control step
         env.reset(seed=0)
         space, agent = env.world.space, env.world.agent
         env.world.open_barrier()  # the expert's episode opens it within its first steps
-        for a in actions:
-            agent.velocity = (
-                (a[0] - agent.position.x) / control_dt,
-                (a[1] - agent.position.y) / control_dt,
-            )
+        for v in velocities:
+            agent.velocity = (float(v[0]), float(v[1]))
             for _ in range(lay.substeps):
                 space.step(lay.dt)
 
