@@ -270,6 +270,7 @@ def test_reset_options_start_where_a_skill_applies(options, expected):
     [
         ({"bogus": 1}, "bogus"),
         ({"aligned": "t"}, "aligned"),
+        ({"aligned": 3}, "aligned"),
         ({"aligned": ["x"]}, "'x'"),
         ({"through": [1]}, "through"),
         ({"barrier_open": "yes"}, "barrier_open"),

@@ -58,10 +58,10 @@ def test_expert_motion_is_smooth_and_bounded(episodes):
     for run in episodes:
         step = np.linalg.norm(np.diff(run["action"], axis=0), axis=1)
         assert step.max() <= speed + 1e-3  # the commanded target never jumps
-        # the commanded velocity changes by at most turn_accel at a corner, plus one step's
-        # acceleration where the corner falls inside a step
+        # the commanded velocity turns by at most turn_accel at a corner, plus up to one step's
+        # acceleration on either side where a corner falls inside a step (measured max ~18.5)
         velocity_change = np.linalg.norm(np.diff(run["action"], n=2, axis=0), axis=1)
-        assert velocity_change.max() <= cfg.turn_accel + cfg.accel
+        assert velocity_change.max() <= cfg.turn_accel + 2 * cfg.accel
         agent_step = np.linalg.norm(np.diff(run["agent"], axis=0), axis=1)
         # the critically damped PD agent does not overshoot the target's speed
         assert agent_step.max() <= speed + 0.5

@@ -196,7 +196,9 @@ class PushBarrierEnv(gym.Env):
         blocks = {}
         for key in ("aligned", "through"):
             value = options.get(key, [])
-            if isinstance(value, str) or not all(isinstance(b, str) for b in value):
+            if not isinstance(value, (list, tuple, set)) or not all(
+                isinstance(b, str) for b in value
+            ):
                 raise ValueError(f"options[{key!r}] must be a list of block names, got {value!r}")
             bad = [b for b in value if b not in BLOCK_NAMES]
             if bad:

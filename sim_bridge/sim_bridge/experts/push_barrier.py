@@ -25,9 +25,8 @@ from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConf
 SKILLS = ("open_barrier", "align_t", "align_l")
 TASK = "open the barrier and align both blocks"
 CAMERA_KEY = "observation.images.camera"
-MAX_ATTEMPTS_PER_EPISODE = (
-    2  # failed demonstrations are dropped; give up past this many per wanted one
-)
+# Failed demonstrations are dropped; give up past this many attempts per wanted episode.
+MAX_ATTEMPTS_PER_EPISODE = 2
 
 
 @dataclass(frozen=True)
@@ -112,8 +111,8 @@ class PushBarrierExpert:
             if not self._finished[b] and coverage >= self.config.finish_coverage:
                 self._finished[b] = True
         pending = [b for b in self.order if not self._finished[b]]
+        self.done = not pending  # a block knocked off its goal later makes it pending again
         if not pending:
-            self.done = True
             return None
         self.skill = f"align_{pending[0]}"
         return pending[0]
@@ -132,10 +131,8 @@ class PushBarrierExpert:
         plan = self.planner.plan(
             world, block, goal, self._target, escape_normal_local=escape, last_block=last
         )
-        if plan is None:
-            self._queue.append(
-                self._target
-            )  # nowhere to push from this time: wait a step, resample
+        if plan is None:  # nowhere to push from this time: wait a step, then resample
+            self._queue.append(self._target)
             return
         self._queue.extend(plan.targets)
         self._escape = (block, plan.normal_local)
@@ -161,7 +158,8 @@ class PushBarrierExpert:
         before, after = self.waypoints[block]
         if self._phase[block] == "pre_gap":
             error = self.planner.keypoint_cost(block, world.block_pose(block), before)
-            if error > self.config.pre_gap_tolerance:
+            # A block already in the gap (a skill started mid-way) goes on through.
+            if error > self.config.pre_gap_tolerance and not world.in_gap(block):
                 return before
             self._phase[block] = "post_gap"
         return after
@@ -175,7 +173,8 @@ class PushBarrierExpert:
         # presses it, and the barrier opens with the agent already slow.
         line = shapely.LineString(path)
         zone = shapely.box(*world.button_box).buffer(lay.agent_radius - self.config.press_depth)
-        entry = min(line.project(shapely.Point(c)) for c in line.intersection(zone).coords)
+        inside = shapely.get_coordinates(line.intersection(zone))
+        entry = min(line.project(shapely.Point(c)) for c in inside)
         path = shapely.get_coordinates(shapely.ops.substring(line, 0.0, entry))
         cfg = self.config.planner
         targets = ramped_targets_along(path, cfg.travel_speed, cfg.accel, 0.0, 0.0, cfg.turn_accel)
@@ -202,9 +201,9 @@ def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
     fresh expert, with `seed + k` (so each episode replays from its seed alone); failed
-    attempts are skipped. Features: state, action, the oracle's dense
-    predicates (observation.predicates), the executing skill (skill_index, names = SKILLS) and,
-    when `camera`, the 96 x 96 camera as video."""
+    attempts are skipped. Features: state, action, the oracle's dense predicates
+    (observation.predicates), the executing skill (skill_index, names = SKILLS) and, when
+    `camera`, the 96 x 96 camera as video."""
     if int(episodes) != episodes or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes}")
     out = Path(out)
