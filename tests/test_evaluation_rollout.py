@@ -26,7 +26,7 @@ class Clairvoyant:
 
     def __init__(self, seed: int, execute_steps: int, horizon: int = HORIZON):
         self.env = gym.make("PACTS/PushBarrier-v0").unwrapped
-        self.env.reset(seed=seed)
+        self.obs, _ = self.env.reset(seed=seed)
         self.execute_steps = execute_steps
         self.horizon = horizon
         self.n_obs_steps = 2
@@ -38,9 +38,8 @@ class Clairvoyant:
     def sample(self, state, seed=None):
         if self.previous is not None:
             for action in self.previous[: self.execute_steps]:
-                self.env.step(action)
-        own = self.env._state()
-        assert np.array_equal(state[-1], own), "the rollout showed another observation"
+                self.obs = self.env.step(action)[0]
+        assert np.array_equal(state[-1], self.obs), "the rollout showed another observation"
         self.histories.append(state.copy())
         button = np.array(self.env.layout.button_center, np.float32)
         if self.env.world.barrier_open:

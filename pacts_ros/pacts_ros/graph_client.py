@@ -128,7 +128,8 @@ class GraphClient(Node):
             self.status = msg
             self.status_count += 1
             run = self.run
-            if run is not None and msg.goal == run.goal:
+            # The planner runs one goal at a time (and prints it in its own normal form).
+            if run is not None and int(msg.state) != 0:
                 run.state, run.message, run.replans = int(msg.state), msg.message, int(msg.replans)
                 run.events.append((time.monotonic(), msg.message))
                 if int(msg.state) in TERMINAL and run.ended_at is None:

@@ -6,7 +6,7 @@ ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=t
 import sys
 
 import numpy as np
-from pacts_ros.backend import Node, qos_profile_sensor_data, rclpy
+from pacts_ros.backend import ExternalShutdownException, Node, qos_profile_sensor_data, rclpy
 from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
 
 from sim_bridge.bridge import SimBridge
@@ -101,7 +101,7 @@ def main(args=None):
     node = SimBridgeNode()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         node.bridge.close()

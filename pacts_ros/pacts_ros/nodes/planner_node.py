@@ -10,7 +10,7 @@ import time
 import yaml
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
 
-from pacts_ros.backend import Node, qos_profile_latched, rclpy
+from pacts_ros.backend import ExternalShutdownException, Node, qos_profile_latched, rclpy
 from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
 from pacts_ros.paths import shared_file
@@ -152,7 +152,7 @@ def main(args=None):
     node = PlannerNode()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         node.destroy_node()

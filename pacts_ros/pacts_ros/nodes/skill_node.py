@@ -10,7 +10,7 @@ import time
 import numpy as np
 from pacts_core.inference import load_policy
 
-from pacts_ros.backend import Node, rclpy
+from pacts_ros.backend import ExternalShutdownException, Node, rclpy
 from pacts_ros.interfaces import msg_type
 from pacts_ros.nodes.skill_runner import SkillRunner
 from pacts_ros.paths import shared_file
@@ -50,7 +50,8 @@ class SkillNode(Node):
         self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
         self.beliefs_pub = self.create_publisher(PredicateBeliefs, "~/beliefs", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(Observation, "/observation", self.on_observation, 10)
+        # Depth 1: a node that falls behind acts on the freshest state, never on a backlog.
+        self.create_subscription(Observation, "/observation", self.on_observation, 1)
         self.create_service(SetBool, "~/enable", self.on_enable)
         self.create_timer(1.0, self.publish_diagnostics)
         self.latencies: list[float] = []
@@ -132,7 +133,7 @@ def main(args=None):
     node = SkillNode()
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         node.destroy_node()
