@@ -5,7 +5,9 @@ launch:
 - arg: {name: camera, default: "true"}
 - arg: {name: models, default: models/cube_packing}
 - arg: {name: state_source, default: beliefs}
-- arg: {name: skill_timeout_s, default: "30.0"}
+# A pack takes 2.5-3.5 s (50-70 control steps); 12 s leaves room for a regrasp.
+- arg: {name: skill_timeout_s, default: "12.0"}
+- arg: {name: max_step_failures, default: "3"}
 - node:
     pkg: sim_bridge
     exec: sim_bridge_node
@@ -52,3 +54,4 @@ launch:
     - {name: skills, value: config/cube_packing_skills.yaml}
     - {name: state_source, value: $(var state_source)}
     - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+    - {name: max_step_failures, value: $(var max_step_failures)}

@@ -53,6 +53,7 @@ class PlannerNode(Node):
             debounce=self.declare_parameter("debounce", 2).value,
             skill_timeout_s=self.declare_parameter("skill_timeout_s", 60.0).value,
             max_replans=self.declare_parameter("max_replans", 10).value,
+            max_step_failures=self.declare_parameter("max_step_failures", 2).value,
             state_source=self.declare_parameter("state_source", "beliefs").value,
         )
         tick_hz = self.declare_parameter("tick_hz", 20.0).value
