@@ -19,7 +19,7 @@ def _positive(owner: str, **values: int | float) -> None:
 class UnetConfig:
     """Temporal 1D-conv UNet with FiLM conditioning (Diffusion Policy's backbone)."""
 
-    down_dims: tuple[int, ...] = (64, 128, 256)
+    down_dims: tuple[int, ...] = (32, 64, 128)
     """Channel widths of the levels; the horizon must be divisible by 2**(len - 1)."""
     kernel_size: int = 5
     """Temporal kernel size of every conv."""

@@ -47,7 +47,7 @@ class ConditionalUnet1D(nn.Module):
         input_dim: int,
         global_cond_dim: int,
         diffusion_step_embed_dim: int = 128,
-        down_dims: tuple[int, ...] = (64, 128, 256),
+        down_dims: tuple[int, ...] = (32, 64, 128),
         kernel_size: int = 5,
         n_groups: int = 8,
     ):
