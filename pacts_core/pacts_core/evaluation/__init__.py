@@ -1,7 +1,7 @@
 """Evaluation: seeded receding-horizon rollouts, the paper's metrics, tables and plots.
 
 Environments are reached through gymnasium ids only (EnvSpec.env_module imports the module
-that registers them, e.g. "sim_bridge"); pacts_core imports no simulator.
+that registers them, e.g. "sim_bridge.envs"); pacts_core imports no simulator.
 """
 
 from pacts_core.evaluation.config import EnvSpec, EvalConfig

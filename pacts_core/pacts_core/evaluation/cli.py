@@ -155,7 +155,7 @@ def register(subparsers) -> None:
         help="take the beliefs from this checkpoint instead (e.g. predicate_only)",
     )
     run.add_argument("--env", default="PACTS/PushBarrier-v0", help="gymnasium id")
-    run.add_argument("--env-module", help="module to import first, e.g. sim_bridge")
+    run.add_argument("--env-module", help="module to import first, e.g. sim_bridge.envs")
     run.add_argument("--max-steps", type=int, help="episode limit (default: as registered)")
     run.add_argument("--reset-options", help="YAML mapping passed to env.reset(options=...)")
     run.add_argument("--seeds", type=int, default=7, help="episodes, one per seed")

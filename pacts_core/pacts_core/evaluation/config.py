@@ -13,7 +13,7 @@ BRANCH_MODES = ("copy", "replay")
 class EnvSpec:
     """A gymnasium environment reached by id, built inside each rollout worker.
 
-    pacts_core never imports a simulator: `env_module` (e.g. "sim_bridge") is imported with
+    pacts_core never imports a simulator: `env_module` (e.g. "sim_bridge.envs") is imported with
     importlib before `gym.make` so that the module can register `env_id`.
     """
 
@@ -46,9 +46,7 @@ class EnvSpec:
             except ImportError as exc:
                 raise ValueError(f"cannot import env module {self.env_module!r}: {exc}") from None
         if self.env_id not in gym.registry:
-            hint = (
-                "" if self.env_module else " (pass env_module, e.g. 'sim_bridge', to register it)"
-            )
+            hint = "" if self.env_module else " (pass env_module, e.g. 'sim_bridge.envs')"
             raise ValueError(f"gymnasium id {self.env_id!r} is not registered{hint}")
 
     def make(self, limited: bool = True) -> gym.Env:
