@@ -5,8 +5,9 @@ launch:
 - arg: {name: camera, default: "true"}
 - arg: {name: models, default: models/cube_packing}
 - arg: {name: state_source, default: beliefs}
-# A pack takes 2.5-3.5 s (50-70 control steps); 12 s leaves room for a regrasp.
-- arg: {name: skill_timeout_s, default: "12.0"}
+# A pack takes 2.5-3.5 s (50-70 control steps) on a free CPU; 25 s leaves room for regrasps
+# and for a loaded machine.
+- arg: {name: skill_timeout_s, default: "25.0"}
 - arg: {name: max_step_failures, default: "3"}
 - node:
     pkg: sim_bridge

@@ -35,9 +35,10 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     time.sleep(0.3)  # one oracle reading of the fresh scene
     run = client.set_goal(goal_text(colors))
     target = rng.choice(colors) if perturb else None
+    perturbed_atom = f"(packed {target})" if target else None
     deadline = time.monotonic() + timeout
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-        if target is not None and client.oracle.get(f"(packed {target})"):
+        if target is not None and client.oracle.get(perturbed_atom):
             client.perturb(f"unpack {target}")
             target = None
         time.sleep(0.05)
@@ -47,7 +48,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     summary["cubes"] = len(colors)
     summary["perturbed"] = perturb
     summary["perturbation_seen"] = (
-        run.saw_after_perturbation("-> false") if run.perturbations else None
+        run.saw_after_perturbation(perturbed_atom) if run.perturbations else None
     )
     summary["timed_out"] = run.ended_at is None
     if run.ended_at is None:

@@ -26,7 +26,7 @@ SCENARIOS = {
         goal="(and (packed red) (packed yellow))",
         perturb="unpack red",
         perturb_when="(packed red)",
-        perturbed_atom="(packed red) -> false",
+        perturbed_atom="(packed red)",
     ),
     "push_barrier": dict(
         launch="launch/push_barrier.launch.yaml",
@@ -34,7 +34,7 @@ SCENARIOS = {
         goal="(aligned t)",
         perturb="close_barrier",
         perturb_when="(barrier_open)",
-        perturbed_atom="(barrier_open) -> false",
+        perturbed_atom="(barrier_open)",
     ),
 }
 BAG_TOPICS = [

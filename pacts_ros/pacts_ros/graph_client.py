@@ -7,7 +7,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pacts_ros.backend import BACKEND, Node, SingleThreadedExecutor, qos_profile_latched
+from pacts_ros.backend import (
+    BACKEND,
+    DurabilityPolicy,
+    Node,
+    QoSProfile,
+    ReliabilityPolicy,
+    SingleThreadedExecutor,
+)
 from pacts_ros.interfaces import msg_type
 
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
@@ -45,12 +52,13 @@ class GoalRun:
     def succeeded(self) -> bool:
         return self.state == 3
 
-    def saw_after_perturbation(self, text: str) -> bool:
-        """Did the planner report `text` (e.g. '(packed red) -> false') after a perturbation?"""
+    def saw_after_perturbation(self, atom: str) -> bool:
+        """Did the planner report `atom` (e.g. '(packed red)') turning false after perturbing?"""
         if not self.perturbations:
             return False
         first = self.perturbations[0][0]
-        return any(t >= first and text in message for t, message in self.events)
+        return any(t >= first and atom in message and ("-> false" in message or "broke" in message)
+                   for t, message in self.events)
 
     def summary(self) -> dict:
         end = self.ended_at or time.monotonic()
@@ -90,7 +98,9 @@ class GraphClient(Node):
         self.chunk_times: list[tuple[float, int]] = []
         self.run: GoalRun | None = None
         self.lock = threading.Lock()
-        self.create_subscription(PlanStatus, "/planner/status", self.on_status, qos_profile_latched)
+        status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(PlanStatus, "/planner/status", self.on_status, status_qos)
         self.create_subscription(PredicateState, "/oracle/predicates", self.on_oracle, 10)
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
         self.create_subscription(Observation, "/observation", self.on_observation, 10)

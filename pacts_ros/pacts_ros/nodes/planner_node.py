@@ -10,7 +10,14 @@ import time
 import yaml
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
 
-from pacts_ros.backend import ExternalShutdownException, Node, qos_profile_latched, rclpy
+from pacts_ros.backend import (
+    DurabilityPolicy,
+    ExternalShutdownException,
+    Node,
+    QoSProfile,
+    ReliabilityPolicy,
+    rclpy,
+)
 from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
 from pacts_ros.paths import shared_file
@@ -69,7 +76,10 @@ class PlannerNode(Node):
             config=config,
             oracle=(lambda: self.oracle) if config.state_source == "oracle" else None,
         )
-        self.status_pub = self.create_publisher(PlanStatus, "/planner/status", qos_profile_latched)
+        # Latched, and deep enough that a burst of events in one tick reaches every reader.
+        status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.status_pub = self.create_publisher(PlanStatus, "/planner/status", status_qos)
         self.state_pub = self.create_publisher(PredicateState, "/planner/symbolic_state", 10)
         self.create_service(SetGoal, "/planner/set_goal", self.on_set_goal)
         self.create_service(Trigger, "/planner/cancel", self.on_cancel)
