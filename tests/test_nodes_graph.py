@@ -7,7 +7,6 @@ import sys
 import numpy as np
 import pytest
 from dds_testing import Process, use_test_domain, wait_until
-
 from pacts_core.data.episodes import EpisodeSource
 from pacts_core.data.windows import EpisodeArrays
 from pacts_core.training.config import RunConfig, TrainConfig
