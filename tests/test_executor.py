@@ -325,6 +325,17 @@ def test_a_skill_that_reports_a_fault_fails_at_once_without_waiting_for_the_time
     assert events[-1].time < 1.0  # long before the 30 s timeout
 
 
+@pytest.mark.parametrize("scope,yellow_runs", [("effects", 1), ("all", 0)])
+def test_a_skill_cannot_make_true_an_atom_its_action_does_not_change(cubes, scope, yellow_runs):
+    world, handles, executor = cube_setup(cubes, config=ExecutorConfig(belief_scope=scope))
+    # A false claim of the red skill about a cube it does not touch:
+    handles["pack_red"].flicker = {t: {"(packed yellow)": 1.0} for t in range(1, 8)}
+    executor.set_goal("(and (packed red) (packed yellow))")
+    run(executor, world)
+    assert executor.status is PlanState.SUCCEEDED
+    assert handles["pack_yellow"].starts == yellow_runs  # with "all", the claim skips yellow
+
+
 def test_max_replans_bounds_replanning(cubes):
     config = ExecutorConfig(skill_timeout_s=0.5, max_replans=0)
     world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})

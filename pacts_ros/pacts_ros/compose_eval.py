@@ -28,6 +28,7 @@ def goal_text(colors: tuple[str, ...]) -> str:
 
 
 def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) -> dict:
+    from pacts_ros.demo import SETTLE_S
     from pacts_ros.graph_client import Trigger
 
     client.reset_sim()
@@ -38,10 +39,12 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     perturbed_atom = f"(packed {target})" if target else None
     deadline = time.monotonic() + timeout
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-        if target is not None and client.oracle.get(perturbed_atom):
+        if target is not None and client.oracle.get(perturbed_atom) and client.symbolic.get(
+                perturbed_atom):
             client.perturb(f"unpack {target}")
             target = None
         time.sleep(0.05)
+    time.sleep(SETTLE_S)
     summary = run.summary()
     summary["goal_holds_in_oracle"] = all(client.oracle.get(f"(packed {c})") for c in colors)
     summary["success"] = run.succeeded and summary["goal_holds_in_oracle"]

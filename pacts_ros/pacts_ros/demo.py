@@ -37,6 +37,7 @@ SCENARIOS = {
         perturbed_atom="(barrier_open)",
     ),
 }
+SETTLE_S = 1.5  # a released cube takes a few control steps to come to rest in the container
 BAG_TOPICS = [
     "/observation",
     "/action",
@@ -138,7 +139,8 @@ def run_demo(
         last_line, perturbed = "", perturb is None
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-            if not perturbed and client.oracle.get(scenario["perturb_when"]):
+            atom = scenario["perturb_when"]  # undo an effect the planner has taken as done
+            if not perturbed and client.oracle.get(atom) and client.symbolic.get(atom):
                 ok, message = client.perturb(perturb)
                 print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
                 perturbed = ok
@@ -147,6 +149,7 @@ def run_demo(
                 print(line, flush=True)
                 last_line = line.split("]", 1)[1]
             time.sleep(0.1)
+        time.sleep(SETTLE_S)
         result = run.summary()
         result["perturbation_seen"] = run.saw_after_perturbation(scenario["perturbed_atom"])
         end = run.ended_at or time.monotonic()

@@ -102,6 +102,8 @@ class GraphClient(Node):
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(PlanStatus, "/planner/status", self.on_status, status_qos)
         self.create_subscription(PredicateState, "/oracle/predicates", self.on_oracle, 10)
+        self.symbolic: dict[str, bool] = {}
+        self.create_subscription(PredicateState, "/planner/symbolic_state", self.on_symbolic, 10)
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
         self.create_subscription(Observation, "/observation", self.on_observation, 10)
         if recording is not None:
@@ -157,6 +159,9 @@ class GraphClient(Node):
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
         if self.recording is not None:
             self.recording.oracle(self.now(), list(msg.names), [bool(v) for v in msg.values])
+
+    def on_symbolic(self, msg) -> None:
+        self.symbolic = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
 
     def on_action(self, msg) -> None:
         now = time.monotonic()

@@ -17,6 +17,8 @@ class ExecutorConfig:
     max_step_failures: failures of one step from one state before no plan may use it there.
     state_source: "beliefs" (the active skill's beliefs over the last known state) or
         "oracle" (a ground-truth reader, for evaluation and debugging).
+    belief_scope: "effects" (a skill's beliefs may make true only the atoms its action
+        changes; any atom may be reported false) or "all" (every belief is taken).
     """
 
     engine: str = "pyperplan"
@@ -26,6 +28,7 @@ class ExecutorConfig:
     max_replans: int = 10
     max_step_failures: int = 2
     state_source: str = "beliefs"
+    belief_scope: str = "effects"
 
     def __post_init__(self) -> None:
         if not self.engine:
@@ -40,6 +43,8 @@ class ExecutorConfig:
             raise ValueError(f"max_replans must be >= 0, got {self.max_replans}")
         if self.max_step_failures < 1:
             raise ValueError(f"max_step_failures must be >= 1, got {self.max_step_failures}")
+        if self.belief_scope not in ("effects", "all"):
+            raise ValueError(f"belief_scope must be 'effects' or 'all', got '{self.belief_scope}'")
         if self.state_source not in STATE_SOURCES:
             raise ValueError(f"state_source must be one of {STATE_SOURCES}, got "
                              f"'{self.state_source}'")

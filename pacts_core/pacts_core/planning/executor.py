@@ -217,6 +217,8 @@ class Executor:
             readings, source = self._oracle(), "oracle"
         elif self._active is not None:
             readings, source = self._handles[self._active].beliefs(), f"skill '{self._active}'"
+            if readings and self.config.belief_scope == "effects":
+                readings = self._in_scope(readings)
         else:
             return
         if not readings:
@@ -225,6 +227,14 @@ class Executor:
         if flips:
             self._emit(EventKind.ATOMS_CHANGED, _names(
                 f"{atom} -> {str(value).lower()}" for atom, value in flips))
+
+    def _in_scope(self, readings: Mapping[str, float]) -> dict[str, float]:
+        """A skill speaks for the atoms its action changes; of any other atom it may only
+        report that it no longer holds (how a perturbation shows), never that it now holds."""
+        own = self._plan[self._step].effect.atoms
+        return {atom: belief for atom, belief in readings.items()
+                if atom in own or float(belief) < self.config.threshold
+                or atom not in self.problem.atoms}  # unknown atoms go on to be named
 
     def _advance(self) -> None:
         if self._active is not None:

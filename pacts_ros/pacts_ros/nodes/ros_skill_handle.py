@@ -57,7 +57,10 @@ class RosSkillHandle:
             self._enable(False)
 
     def beliefs(self) -> Mapping[str, float] | None:
-        return self._beliefs
+        """The newest sample's next-step beliefs, once: None until another sample arrives, so
+        the executor's debounce counts samples rather than its own ticks."""
+        beliefs, self._beliefs = self._beliefs, None
+        return beliefs
 
     def fault(self) -> str | None:
         if self._call_error:
