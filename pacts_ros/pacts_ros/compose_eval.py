@@ -44,6 +44,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
             client.perturb(f"unpack {target}")
             target = None
         time.sleep(0.05)
+    client.retreat()
     time.sleep(SETTLE_S)
     summary = run.summary()
     summary["goal_holds_in_oracle"] = all(client.oracle.get(f"(packed {c})") for c in colors)

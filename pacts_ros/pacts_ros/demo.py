@@ -21,7 +21,7 @@ from pacts_ros.paths import shared_file
 
 SCENARIOS = {
     "cube_packing": dict(
-        launch="launch/cube_packing.launch.yaml",
+        env="cube_packing", launch="launch/cube_packing.launch.yaml",
         skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
         goal="(and (packed red) (packed yellow))",
         perturb="unpack red",
@@ -29,7 +29,7 @@ SCENARIOS = {
         perturbed_atom="(packed red)",
     ),
     "push_barrier": dict(
-        launch="launch/push_barrier.launch.yaml",
+        env="push_barrier", launch="launch/push_barrier.launch.yaml",
         skills=["open_barrier", "align_t", "align_l"],
         goal="(aligned t)",
         perturb="close_barrier",
@@ -37,7 +37,7 @@ SCENARIOS = {
         perturbed_atom="(barrier_open)",
     ),
 }
-SETTLE_S = 1.5  # a released cube takes a few control steps to come to rest in the container
+SETTLE_S = 1.5  # the retreat (16 steps at 20 Hz) and the cube coming to rest
 BAG_TOPICS = [
     "/observation",
     "/action",
@@ -149,6 +149,8 @@ def run_demo(
                 print(line, flush=True)
                 last_line = line.split("]", 1)[1]
             time.sleep(0.1)
+        if scenario["env"] == "cube_packing":
+            client.retreat()
         time.sleep(SETTLE_S)
         result = run.summary()
         result["perturbation_seen"] = run.saw_after_perturbation(scenario["perturbed_atom"])

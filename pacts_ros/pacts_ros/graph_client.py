@@ -95,6 +95,7 @@ class GraphClient(Node):
         self.status_count = 0
         self.oracle: dict[str, bool] = {}
         self.observations = 0
+        self.state = np.zeros(0, np.float32)
         self.chunk_times: list[tuple[float, int]] = []
         self.run: GoalRun | None = None
         self.lock = threading.Lock()
@@ -110,6 +111,7 @@ class GraphClient(Node):
             self.create_subscription(Image, "/camera/image_raw", self.on_image, 10)
             for skill in skills:
                 self.create_subscription(PredicateBeliefs, f"/{skill}/beliefs", self.on_beliefs, 10)
+        self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
         self.set_goal_client = self.create_client(SetGoal, "/planner/set_goal")
         self.cancel_client = self.create_client(Trigger, "/planner/cancel")
         self.perturb_client = self.create_client(Perturb, "/sim_bridge/perturb")
@@ -177,6 +179,7 @@ class GraphClient(Node):
 
     def on_observation(self, msg) -> None:
         self.observations += 1
+        self.state = np.asarray(msg.state, np.float32)
 
     def on_image(self, msg) -> None:
         image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
@@ -236,6 +239,15 @@ class GraphClient(Node):
         if response.success and self.run is not None:
             self.run.perturbations.append((time.monotonic(), kind))
         return bool(response.success), response.message
+
+    def retreat(self, height: float = 0.14, steps: int = 16) -> None:
+        """Cube packing: lift the open gripper straight up, as a robot goes home after a task,
+        so the oracle judges the scene untouched (a cube the gripper touches is not packed)."""
+        x, y, z = (float(v) for v in self.state[:3])
+        path = [[x, y, z + (height - z) * (i + 1) / steps, 0.0] for i in range(steps)]
+        self.action_pub.publish(ActionChunk(skill="retreat", horizon=steps, action_dim=4,
+                                            actions=np.asarray(path, np.float32).reshape(-1),
+                                            execute_steps=steps))
 
     def reset_sim(self) -> None:
         self.call(self.reset_client, Trigger.Request())
