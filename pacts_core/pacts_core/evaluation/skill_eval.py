@@ -11,6 +11,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from pacts_core.evaluation.metrics import predicate_scores
+
 
 @dataclass
 class SkillEpisode:
@@ -55,19 +57,6 @@ def run_skill_episode(
     return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle))
 
 
-def macro_f1(beliefs: np.ndarray, oracle: np.ndarray, threshold: float = 0.5) -> float:
-    """Mean per-predicate F1; a predicate never true in truth nor prediction counts as 1."""
-    predicted = beliefs > threshold
-    truth = oracle.astype(bool)
-    scores = []
-    for j in range(truth.shape[1]):
-        tp = np.sum(predicted[:, j] & truth[:, j])
-        fp = np.sum(predicted[:, j] & ~truth[:, j])
-        fn = np.sum(~predicted[:, j] & truth[:, j])
-        scores.append(1.0 if tp + fp + fn == 0 else 2 * tp / (2 * tp + fp + fn))
-    return float(np.mean(scores))
-
-
 def evaluate_skill(
     env_id: str,
     policy,
@@ -82,13 +71,13 @@ def evaluate_skill(
         options = options_for_seed(seed) if options_for_seed is not None else None
         episodes.append(run_skill_episode(env, policy, effects, seed, options, **episode_kwargs))
     env.close()
-    beliefs = np.concatenate([e.beliefs for e in episodes])
-    oracle = np.concatenate([e.oracle for e in episodes])
+    scores = predicate_scores(np.concatenate([e.beliefs for e in episodes]),
+                              np.concatenate([e.oracle for e in episodes]).astype(bool))
     return {
         "skill": policy.skill,
         "episodes": len(episodes),
         "success_rate": float(np.mean([e.success for e in episodes])),
         "mean_steps_success": float(np.mean([e.steps for e in episodes if e.success] or [np.nan])),
-        "belief_macro_f1": macro_f1(beliefs, oracle),
-        "belief_accuracy": float(np.mean((beliefs > 0.5) == oracle.astype(bool))),
+        "belief_macro_f1": scores.f1,
+        "belief_accuracy": scores.accuracy,
     }
