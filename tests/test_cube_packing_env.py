@@ -202,3 +202,20 @@ def test_camera_observation_and_render():
     changed = np.abs(moved["pixels"].astype(int) - obs["pixels"].astype(int)).max(axis=2) > 30
     assert changed.sum() > 20
     env.close()
+
+
+def test_home_path_lets_go_and_returns_the_arm_to_its_start_pose(env):
+    from sim_bridge.bridge import SimBridge
+
+    grip_cube(env, "green", (0.05, -0.05, 0.08))
+    path = env.home_path()
+    assert np.all(path[:, 3] == 0.0)  # the gripper opens first and stays open
+    for action in path:
+        _, _, _, _, info = env.step(action)
+    assert info["predicates"][-1] and not info["predicates"][COLORS.index("green")]
+    # 1 cm: the weld lags its target by a few mm at the end of a move.
+    assert np.allclose(env.data.xpos[env._gripper_body], scene.GRIPPER_START, atol=0.01)
+    bridge = SimBridge("push_barrier")
+    ok, message = bridge.home()
+    bridge.close()
+    assert not ok and "push_barrier has no home motion" in message

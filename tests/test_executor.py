@@ -220,8 +220,8 @@ def test_unsolvable_goals_are_refused_with_their_reason(cubes):
 def test_a_goal_made_unreachable_mid_run_fails_with_its_reason(cubes):
     # pack_red drops green into a state the domain cannot leave: (holding green) forever.
     script = {3: {"(holding green)": True, "(gripper_empty)": False}}
-    world, handles, executor = cube_setup(cubes, scripts={"red": script},
-                                          config=ExecutorConfig(skill_timeout_s=1.0))
+    config = ExecutorConfig(skill_timeout_s=1.0, rollback_failed_steps=False)
+    world, handles, executor = cube_setup(cubes, scripts={"red": script}, config=config)
     executor.set_goal("(packed red)")
     events = run(executor, world)
     assert executor.status is PlanState.FAILED
@@ -313,6 +313,41 @@ def test_a_timed_out_skill_replans_then_fails_within_the_bound(cubes):
     assert events[-1].time == pytest.approx(2.0, abs=2 * DT)  # two timeouts, no third try
 
 
+def stuck_holding(color: str) -> dict[int, dict[str, bool]]:
+    """Grasps at run tick 3, then never lets go: the way a slipped pick ends."""
+    return {3: {f"(holding {color})": True, "(gripper_empty)": False}}
+
+
+@pytest.mark.parametrize("rollback", [True, False])
+def test_a_skill_that_times_out_half_way_is_rolled_back_and_retried(cubes, rollback):
+    config = ExecutorConfig(skill_timeout_s=1.0, max_step_failures=3,
+                            rollback_failed_steps=rollback)
+    world, handles, executor = cube_setup(cubes, config=config, scripts={"red": stuck_holding(
+        "red")})
+    executor.set_goal("(packed red)")
+    # The second try works (the robot went home in between).
+    world.tick_hooks.append(lambda w: handles["pack_red"].starts == 2 and handles[
+        "pack_red"].script.update(pack_script("red")))
+    events = run(executor, world)
+    if rollback:
+        assert executor.status is PlanState.SUCCEEDED and handles["pack_red"].starts == 2
+        assert any("rolled back after the failed step" in e.message and
+                   "(gripper_empty) -> true" in e.message for e in events)
+    else:  # (gripper_empty) is false and no action applies: the dead end rollback avoids
+        assert executor.status is PlanState.FAILED and handles["pack_red"].starts == 1
+        assert "no plan reaches (packed red)" in executor.message
+
+
+def test_after_a_failed_step_the_next_waits_for_the_recovery_pause(cubes):
+    config = ExecutorConfig(skill_timeout_s=1.0, recovery_pause_s=0.5, max_step_failures=2)
+    world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})
+    executor.set_goal("(packed red)")
+    events = run(executor, world)
+    starts = [e.time for e in events if e.kind is EventKind.SKILL_STARTED]
+    timeout = next(e.time for e in events if e.kind is EventKind.SKILL_TIMEOUT)
+    assert len(starts) == 2 and starts[1] - timeout == pytest.approx(0.5, abs=2 * DT)
+
+
 def test_a_skill_that_reports_a_fault_fails_at_once_without_waiting_for_the_timeout(cubes):
     config = ExecutorConfig(skill_timeout_s=30.0, max_step_failures=2)
     world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})
@@ -387,6 +422,7 @@ def test_a_goal_that_already_holds_succeeds_at_once(cubes):
 @pytest.mark.parametrize("field, value, named", [
     ("threshold", 1.0, "threshold"), ("debounce", 0, "debounce"),
     ("skill_timeout_s", 0.0, "skill_timeout_s"), ("max_replans", -1, "max_replans"),
+    ("recovery_pause_s", -1.0, "recovery_pause_s"),
     ("max_step_failures", 0, "max_step_failures"), ("state_source", "camera", "state_source"),
 ])
 def test_config_is_validated(field, value, named):

@@ -5,9 +5,10 @@ launch:
 - arg: {name: camera, default: "true"}
 - arg: {name: models, default: models/cube_packing}
 - arg: {name: state_source, default: beliefs}
-# A pack takes 2.5-3.5 s (50-70 control steps) on a free CPU; 25 s leaves room for regrasps
-# and for a loaded machine.
-- arg: {name: skill_timeout_s, default: "25.0"}
+# A pack takes 2.5-3.5 s (50-70 control steps) on a free CPU; 15 s leaves room for regrasps
+# and for a loaded machine. A skill that fails is stopped, the arm goes home (1.5 s) and the
+# planner retries from the rolled-back state.
+- arg: {name: skill_timeout_s, default: "15.0"}
 - arg: {name: max_step_failures, default: "3"}
 - node:
     pkg: sim_bridge
@@ -56,3 +57,5 @@ launch:
     - {name: state_source, value: $(var state_source)}
     - {name: skill_timeout_s, value: $(var skill_timeout_s)}
     - {name: max_step_failures, value: $(var max_step_failures)}
+    - {name: recovery_service, value: /sim_bridge/home}
+    - {name: recovery_pause_s, value: 2.0}

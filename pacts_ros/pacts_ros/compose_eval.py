@@ -2,7 +2,8 @@
 
 Every non-empty subset of the four cubes is a goal (no demonstration packs a subset alone);
 each runs through /planner/set_goal on one running stack, the simulator and the planner's
-symbolic state reset between goals. With perturbations, a goal cube is unpacked once packed.
+symbolic state reset between goals. With perturbations, the first goal cube taken as packed is unpacked again (with a single-cube
+goal the planner usually ends first; the report counts the perturbations that landed).
 """
 
 import argparse
@@ -35,14 +36,18 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     client.call(client.reset_state_client, Trigger.Request())
     time.sleep(0.3)  # one oracle reading of the fresh scene
     run = client.set_goal(goal_text(colors))
-    target = rng.choice(colors) if perturb else None
-    perturbed_atom = f"(packed {target})" if target else None
+    perturbed_atom, pending = None, perturb
     deadline = time.monotonic() + timeout
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-        if target is not None and client.oracle.get(perturbed_atom) and client.symbolic.get(
-                perturbed_atom):
-            client.perturb(f"unpack {target}")
-            target = None
+        if pending:
+            # The perturbation undoes progress: a goal cube as soon as both the simulator
+            # and the planner take it as packed.
+            packed = [c for c in colors if client.oracle.get(f"(packed {c})")
+                      and client.symbolic.get(f"(packed {c})")]
+            if packed:
+                target = rng.choice(packed)
+                perturbed_atom, pending = f"(packed {target})", False
+                client.perturb(f"unpack {target}")
         time.sleep(0.05)
     client.retreat()
     time.sleep(SETTLE_S)
@@ -70,8 +75,8 @@ def report(rows: list[dict], seeds: int, wall_s: float) -> str:
         "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
-        "| goal -> first action (ms, median) |",
-        "|---|---|---|---|---|---|",
+        "| goal -> first action (ms, median) | perturbations landed | seen and recovered |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for perturbed in (False, True):
         part = [r for r in rows if r["perturbed"] == perturbed]
@@ -83,7 +88,9 @@ def report(rows: list[dict], seeds: int, wall_s: float) -> str:
             f"| {'with perturbation' if perturbed else 'no perturbation'} | {len(part)} | "
             f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
             f"{np.mean([r['seconds'] for r in part]):.1f} | "
-            f"{np.median(firsts) if firsts else float('nan'):.0f} |"
+            f"{np.median(firsts) if firsts else float('nan'):.0f} | "
+            f"{sum(bool(r['perturbations']) for r in part)} | "
+            f"{sum(bool(r['perturbation_seen']) and r['success'] for r in part)} |"
         )
     lines += ["", "| goal | perturbed | result | replans | seconds |", "|---|---|---|---|---|"]
     for r in rows:

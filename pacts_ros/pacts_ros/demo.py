@@ -37,7 +37,7 @@ SCENARIOS = {
         perturbed_atom="(barrier_open)",
     ),
 }
-SETTLE_S = 1.5  # the retreat (16 steps at 20 Hz) and the cube coming to rest
+SETTLE_S = 2.0  # the way home (30 steps at 20 Hz) and the cubes coming to rest
 BAG_TOPICS = [
     "/observation",
     "/action",

@@ -111,11 +111,11 @@ class GraphClient(Node):
             self.create_subscription(Image, "/camera/image_raw", self.on_image, 10)
             for skill in skills:
                 self.create_subscription(PredicateBeliefs, f"/{skill}/beliefs", self.on_beliefs, 10)
-        self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
         self.set_goal_client = self.create_client(SetGoal, "/planner/set_goal")
         self.cancel_client = self.create_client(Trigger, "/planner/cancel")
         self.perturb_client = self.create_client(Perturb, "/sim_bridge/perturb")
         self.reset_client = self.create_client(Trigger, "/sim_bridge/reset")
+        self.home_client = self.create_client(Trigger, "/sim_bridge/home")
         self.enable_clients = {s: self.create_client(SetBool, f"/{s}/enable") for s in skills}
         self.bag = None
         if bag_path is not None and BACKEND == "dds":  # with rclpy, use `ros2 bag record`
@@ -240,14 +240,10 @@ class GraphClient(Node):
             self.run.perturbations.append((time.monotonic(), kind))
         return bool(response.success), response.message
 
-    def retreat(self, height: float = 0.14, steps: int = 16) -> None:
-        """Cube packing: lift the open gripper straight up, as a robot goes home after a task,
+    def retreat(self) -> None:
+        """Cube packing: send the arm home with the gripper open, as a robot does after a task,
         so the oracle judges the scene untouched (a cube the gripper touches is not packed)."""
-        x, y, z = (float(v) for v in self.state[:3])
-        path = [[x, y, z + (height - z) * (i + 1) / steps, 0.0] for i in range(steps)]
-        self.action_pub.publish(ActionChunk(skill="retreat", horizon=steps, action_dim=4,
-                                            actions=np.asarray(path, np.float32).reshape(-1),
-                                            execute_steps=steps))
+        self.call(self.home_client, Trigger.Request())
 
     def reset_sim(self) -> None:
         self.call(self.reset_client, Trigger.Request())

@@ -93,6 +93,13 @@ class SimBridge:
         self._set_obs(obs, info, reward)
         return self.last
 
+    def home(self) -> tuple[bool, str]:
+        """Queues the robot's safe-stop motion (cube packing: open, lift, go to the start pose)."""
+        if not hasattr(self.unwrapped, "home_path"):
+            return False, f"{self.env_name} has no home motion"
+        self.queue = deque(self.unwrapped.home_path())
+        return True, f"going home in {len(self.queue)} steps"
+
     def perturb(self, kind: str) -> tuple[bool, str]:
         ok, message = self.unwrapped.perturb(kind)
         if ok:

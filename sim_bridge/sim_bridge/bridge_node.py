@@ -37,6 +37,7 @@ class SimBridgeNode(Node):
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
         self.create_service(Trigger, "/sim_bridge/reset", self.on_reset)
         self.create_service(Perturb, "/sim_bridge/perturb", self.on_perturb)
+        self.create_service(Trigger, "/sim_bridge/home", self.on_home)
         period = 1.0 / (rate if rate > 0 else self.bridge.control_hz)
         self.create_timer(period, self.on_timer)
         self.get_logger().info(f"{env} at {1.0 / period:.0f} Hz, seed {seed}, camera {camera}")
@@ -83,6 +84,11 @@ class SimBridgeNode(Node):
     def on_reset(self, request, response):
         self.bridge.reset()
         response.success, response.message = True, f"reset (episode {self.bridge.episode})"
+        return response
+
+    def on_home(self, request, response):
+        response.success, response.message = self.bridge.home()
+        self.get_logger().info(f"home: {response.message}")
         return response
 
     def on_perturb(self, request, response):

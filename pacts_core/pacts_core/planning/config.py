@@ -19,6 +19,12 @@ class ExecutorConfig:
         "oracle" (a ground-truth reader, for evaluation and debugging).
     belief_scope: "effects" (a skill's beliefs may make true only the atoms its action
         changes; any atom may be reported false) or "all" (every belief is taken).
+    rollback_failed_steps: a step that fails (timeout, fault) is taken to have left the atoms
+        its action changes as they were when it started, so the plan can retry it; without
+        this, a skill that stops half-way (gripper closed, nothing packed) may leave a state
+        from which no action applies.
+    recovery_pause_s: after a failed step, wait this long before any step starts (the time
+        a robot driver's recovery motion, e.g. going home, takes).
     """
 
     engine: str = "pyperplan"
@@ -29,6 +35,8 @@ class ExecutorConfig:
     max_step_failures: int = 2
     state_source: str = "beliefs"
     belief_scope: str = "effects"
+    rollback_failed_steps: bool = True
+    recovery_pause_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.engine:
@@ -43,6 +51,8 @@ class ExecutorConfig:
             raise ValueError(f"max_replans must be >= 0, got {self.max_replans}")
         if self.max_step_failures < 1:
             raise ValueError(f"max_step_failures must be >= 1, got {self.max_step_failures}")
+        if self.recovery_pause_s < 0.0:
+            raise ValueError(f"recovery_pause_s must be >= 0, got {self.recovery_pause_s}")
         if self.belief_scope not in ("effects", "all"):
             raise ValueError(f"belief_scope must be 'effects' or 'all', got '{self.belief_scope}'")
         if self.state_source not in STATE_SOURCES:

@@ -69,6 +69,8 @@ class Executor:
         self._step = 0
         self._active: str | None = None
         self._started_at = 0.0
+        self._step_start_state: State = frozenset()
+        self._resume_at = 0.0
         self._replans = 0
         self._message = ""
         self._failures: Counter[tuple[str, State]] = Counter()
@@ -246,7 +248,7 @@ class Executor:
             self._stop_active("the goal holds")
             self._finish(PlanState.SUCCEEDED, f"goal {self._goal_text} holds")
             return
-        if self._active is not None:
+        if self._active is not None or self._now < self._resume_at:
             return
         broken = still_needed(self._monitors, self._step, self._goal).violated(state)
         if broken:
@@ -285,11 +287,24 @@ class Executor:
 
     def _fail_step(self, monitor, state: State, kind: EventKind, what: str, reason: str) -> None:
         self._stop_active(what)
+        self._resume_at = self._now + self.config.recovery_pause_s
+        if self.config.rollback_failed_steps:
+            state = self._roll_back(monitor.action)
         self._failures[(monitor.action.name, state)] += 1
         failures = self._failures[(monitor.action.name, state)]
         self._emit(kind, f"{what} (failure {failures} of {self.config.max_step_failures} "
                          "allowed from this state)")
         self._replan(reason)
+
+    def _roll_back(self, action: GroundAction) -> State:
+        """The atoms `action` changes take their values from when its step started."""
+        touched, now = action.touched, self._tracker.state
+        state = (now - touched) | (self._step_start_state & touched)
+        if state != now:
+            self._tracker.reset(state)
+            self._emit(EventKind.ATOMS_CHANGED, "rolled back after the failed step: " + _names(
+                f"{atom} -> {str(atom in state).lower()}" for atom in sorted(state ^ now)))
+        return state
 
     def _replan(self, reason: str, keep_active: bool = False) -> None:
         """Plan again from the sensed state (from the active step's outcome, if it goes on)."""
@@ -331,6 +346,7 @@ class Executor:
         skill = self._skill_of[action.name]
         self._handles[skill].start()
         self._active, self._started_at = skill, self._now
+        self._step_start_state = self._tracker.state
         self._emit(EventKind.SKILL_STARTED,
                    f"{skill} runs {action.name} (step {self._step + 1} of {len(self._plan)})")
 

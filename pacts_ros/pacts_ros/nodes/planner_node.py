@@ -9,6 +9,7 @@ import time
 
 import yaml
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
+from pacts_core.planning.events import EventKind
 
 from pacts_ros.backend import (
     DurabilityPolicy,
@@ -27,6 +28,7 @@ Trigger = msg_type("std_srvs/srv/Trigger")
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
 Header = msg_type("std_msgs/msg/Header")
+RECOVER_AFTER = (EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT)
 
 
 def parse_skills(text: str) -> dict[str, dict[str, str]]:
@@ -62,7 +64,12 @@ class PlannerNode(Node):
             max_replans=self.declare_parameter("max_replans", 10).value,
             max_step_failures=self.declare_parameter("max_step_failures", 2).value,
             state_source=self.declare_parameter("state_source", "beliefs").value,
+            rollback_failed_steps=self.declare_parameter("rollback_failed_steps", True).value,
+            recovery_pause_s=self.declare_parameter("recovery_pause_s", 0.0).value,
         )
+        # A std_srvs/Trigger the robot driver offers for a safe stop, e.g. /sim_bridge/home.
+        recovery = self.declare_parameter("recovery_service", "").value
+        self.recovery_client = self.create_client(Trigger, recovery) if recovery else None
         tick_hz = self.declare_parameter("tick_hz", 20.0).value
         self.problem = PlanningProblem.from_files(shared_file(domain), shared_file(problem))
         self.handles = {s: RosSkillHandle(self, s, spec["node"]) for s, spec in skills.items()}
@@ -141,6 +148,15 @@ class PlannerNode(Node):
         for event in events:
             self.get_logger().info(f"[{event.kind}] {event.message}")
             self.publish_status(event.message)
+            if event.kind in RECOVER_AFTER and self.recovery_client is not None:
+                self.recover()
+
+    def recover(self) -> None:
+        """Ask the driver for its safe stop; the executor waits recovery_pause_s meanwhile."""
+        if not self.recovery_client.service_is_ready():
+            self.get_logger().warn(f"recovery service {self.recovery_client.srv_name} is not up")
+            return
+        self.recovery_client.call_async(Trigger.Request())
 
     def publish_status(self, message: str) -> None:
         ex = self.executor_

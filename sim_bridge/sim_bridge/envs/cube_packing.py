@@ -185,6 +185,17 @@ class CubePackingEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
         return True, f"{color} moved back to its start region"
 
+    def home_path(self, open_steps: int = 5, lift_steps: int = 10, move_steps: int = 15):
+        """Actions that open the gripper where it is, lift it and carry it to its start pose:
+        the safe stop after a failed skill, and where the next skill expects the arm."""
+        x, y, z = self.data.mocap_pos[self._mocap]
+        home = np.array(scene.GRIPPER_START)
+        opening = [[x, y, z, 0.0]] * open_steps
+        lift = [[x, y, z + (home[2] - z) * (i + 1) / lift_steps, 0.0] for i in range(lift_steps)]
+        move = [[*(np.array([x, y]) + (home[:2] - [x, y]) * (i + 1) / move_steps), home[2], 0.0]
+                for i in range(move_steps)]
+        return np.asarray(opening + lift + move, dtype=np.float32)
+
     # ---- helpers -------------------------------------------------------------------------
 
     def _packed_option(self, options: dict | None) -> set[str]:
