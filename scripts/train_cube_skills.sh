@@ -17,5 +17,5 @@ for c in red green blue yellow; do
     --set dataset="$W/skills/pack_$c" output="$W/runs/pack_$c" skill="pack_$c" train.steps="$STEPS"
   $P export "$W/runs/pack_$c/last" "models/cube_packing/pack_$c"
 done
-.venv/bin/python -P scripts/eval_cube_skills.py models/cube_packing --seeds 20 \
+.venv/bin/python -P scripts/eval_skills.py --env cube_packing models/cube_packing --seeds 20 \
   --json models/cube_packing/eval.json

@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from pacts_core.evaluation.metrics import predicate_scores
+from pacts_core.evaluation.metrics import mean_se, predicate_scores
 
 
 @dataclass
@@ -66,18 +66,27 @@ def evaluate_skill(
     **episode_kwargs,
 ) -> dict:
     env = gym.make(env_id)
+    names = list(env.unwrapped.predicate_names)
     episodes = []
     for seed in tqdm(seeds, desc=f"eval {policy.skill}", leave=False):
         options = options_for_seed(seed) if options_for_seed is not None else None
         episodes.append(run_skill_episode(env, policy, effects, seed, options, **episode_kwargs))
     env.close()
-    scores = predicate_scores(np.concatenate([e.beliefs for e in episodes]),
+    # Per episode, then mean +- SE: the convention of the rollout harness (results.py). The
+    # pooled score is kept beside it: there one false alarm about an atom that never holds
+    # in any episode sets that atom's F1, and 1/J of the macro, to 0.
+    per_episode = [predicate_scores(e.beliefs, e.oracle.astype(bool)) for e in episodes]
+    f1_mean, f1_se = mean_se([s.f1 for s in per_episode])
+    pooled = predicate_scores(np.concatenate([e.beliefs for e in episodes]),
                               np.concatenate([e.oracle for e in episodes]).astype(bool))
     return {
         "skill": policy.skill,
         "episodes": len(episodes),
         "success_rate": float(np.mean([e.success for e in episodes])),
         "mean_steps_success": float(np.mean([e.steps for e in episodes if e.success] or [np.nan])),
-        "belief_macro_f1": scores.f1,
-        "belief_accuracy": scores.accuracy,
+        "belief_macro_f1": f1_mean,
+        "belief_macro_f1_se": f1_se,
+        "belief_macro_f1_pooled": pooled.f1,
+        "belief_accuracy": pooled.accuracy,
+        "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
     }

@@ -1,0 +1,28 @@
+"""compose-eval's goal set and report, from hand-made result rows (no graph needed)."""
+
+from pacts_ros.compose_eval import all_goals, goal_text, report
+
+
+def row(goal, perturbed, success, perturbations=(), seen=None, replans=0):
+    return {"goal": goal, "perturbed": perturbed, "success": success, "result": "FAILED",
+            "message": "no plan", "replans": replans, "seconds": 10.0,
+            "goal_to_first_action_ms": 50.0, "perturbations": list(perturbations),
+            "perturbation_seen": seen}
+
+
+def test_the_goals_are_the_15_nonempty_subsets_of_four_cubes():
+    goals = all_goals()
+    assert len(goals) == 15 == len(set(goals))
+    assert goal_text(("red",)) == "(packed red)"
+    assert goal_text(("red", "blue")) == "(and (packed red) (packed blue))"
+
+
+def test_the_report_counts_success_and_the_perturbations_that_landed():
+    rows = [row("(packed red)", False, True), row("(packed blue)", False, False),
+            row("(and (packed red) (packed blue))", True, True, ["unpack red"], True, 1),
+            row("(and (packed red) (packed green))", True, False, ["unpack red"], True, 2),
+            row("(packed green)", True, True)]
+    text = report(rows, seeds=1, wall_s=60.0)
+    assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 0 | 0 |" in text
+    assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 2 | 1 |" in text
+    assert "| `(packed blue)` | no | FAILED: no plan | 0 | 10.0 |" in text
