@@ -1,6 +1,6 @@
 """Evaluates each learned skill alone from 20 seeded starts where it applies.
 
-    .venv/bin/python -P scripts/eval_skills.py --env cube_packing models/cube_packing --json out.json
+    .venv/bin/python -P scripts/eval_skills.py --env cube_packing models/cube_packing --json o.json
     .venv/bin/python -P scripts/eval_skills.py --env push_barrier models/push_barrier
 
 Cube packing, pack_<c>: c is not packed, the gripper is empty at its start pose, and a seeded

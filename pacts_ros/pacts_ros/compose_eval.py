@@ -2,8 +2,9 @@
 
 Every non-empty subset of the four cubes is a goal (no demonstration packs a subset alone);
 each runs through /planner/set_goal on one running stack, the simulator and the planner's
-symbolic state reset between goals. With perturbations, the first goal cube taken as packed is unpacked again (with a single-cube
-goal the planner usually ends first; the report counts the perturbations that landed).
+symbolic state reset between goals. With perturbations, the first goal cube taken as packed
+is unpacked again (with a single-cube goal the planner usually ends first; the report counts
+the perturbations that landed).
 """
 
 import argparse

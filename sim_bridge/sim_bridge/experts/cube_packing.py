@@ -9,17 +9,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-from pacts_core.data.lerobot import LeRobotWriter
-from tqdm import tqdm
 
 from sim_bridge.envs import cube_packing_scene as scene
+from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
 
 TASK = "pack all cubes"
-CAMERA_KEY = "observation.images.camera"
-# Failed demonstrations are dropped; give up when this many attempts per wanted episode fail.
-MAX_ATTEMPTS_PER_EPISODE = 2
 
 
 @dataclass
@@ -209,56 +204,13 @@ def record_cube_packing(out, episodes: int, seed: int, camera: bool) -> Path:
     LeRobot v3 dataset at `out`. Attempt k resets the env with seed `seed + k`; failures are
     skipped. Features: state, action, the oracle's per-step predicates, and the 96 x 96 camera
     as video when `camera`."""
-    if int(episodes) != episodes or episodes < 1:
-        raise ValueError(f"episodes must be a positive integer, got {episodes}")
-    out = Path(out)
-    if out.exists():
-        raise FileExistsError(f"dataset folder {out} already exists; pick a new folder")
-    env = gym.make("PACTS/CubePacking-v0", obs_type="pixels_state" if camera else "state")
-    u = env.unwrapped
-    features = {
-        "observation.state": {
-            "dtype": "float32",
-            "shape": [len(u.state_names)],
-            "names": u.state_names,
-        },
-        "action": {"dtype": "float32", "shape": [len(u.action_names)], "names": u.action_names},
-        "observation.oracle_predicates": {
-            "dtype": "float32",
-            "shape": [len(u.predicate_names)],
-            "names": u.predicate_names,
-        },
-    }
-    if camera:
-        size = u.camera_size
-        features[CAMERA_KEY] = {
-            "dtype": "video",
-            "shape": [size, size, 3],
-            "names": ["height", "width", "channels"],
-        }
     expert = CubePackingExpert(seed=seed)
-    attempts = 0
-    try:
-        writer = LeRobotWriter(
-            out, fps=round(u.control_hz), robot_type="cube_packing", features=features
-        )
-        with writer, tqdm(total=episodes, desc="cube_packing demos", unit="episode") as bar:
-            while writer.num_episodes < episodes:
-                if attempts >= MAX_ATTEMPTS_PER_EPISODE * episodes:
-                    raise RuntimeError(
-                        f"only {writer.num_episodes} of {attempts} expert episodes succeeded"
-                    )
-                frames = demonstration(env, expert, seed=seed + attempts)
-                attempts += 1
-                if frames is None:
-                    tqdm.write(f"cube_packing: the expert failed with seed {seed + attempts - 1}")
-                    continue
-                writer.add_frames(frames, task=TASK)
-                writer.save_episode()
-                bar.update()
-    finally:
-        env.close()
-    return out
+    return write_demos(
+        out, env_id="PACTS/CubePacking-v0", name="cube_packing", task=TASK, episodes=episodes,
+        seed=seed, camera=camera,
+        features=lambda u: demo_features(u, "observation.oracle_predicates", camera),
+        episode=lambda env, s: demonstration(env, expert, seed=s),
+    )
 
 
 def demonstration(env, expert: CubePackingExpert, *, seed: int) -> dict[str, np.ndarray] | None:

@@ -11,22 +11,17 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import shapely
 import shapely.ops
-from pacts_core.data.lerobot import LeRobotWriter
-from tqdm import tqdm
 
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
+from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
 from sim_bridge.experts.push_barrier_paths import ramped_targets_along, shortest_path
 from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
 
 SKILLS = ("open_barrier", "align_t", "align_l")
 TASK = "open the barrier and align both blocks"
-CAMERA_KEY = "observation.images.camera"
-# Failed demonstrations are dropped; give up past this many attempts per wanted episode.
-MAX_ATTEMPTS_PER_EPISODE = 2
 
 
 @dataclass(frozen=True)
@@ -204,57 +199,13 @@ def record_push_barrier(out, episodes: int, seed: int, camera: bool) -> Path:
     attempts are skipped. Features: state, action, the oracle's dense predicates
     (observation.predicates), the executing skill (skill_index, names = SKILLS) and, when
     `camera`, the 96 x 96 camera as video."""
-    if int(episodes) != episodes or episodes < 1:
-        raise ValueError(f"episodes must be a positive integer, got {episodes}")
-    out = Path(out)
-    if out.exists():
-        raise FileExistsError(f"dataset folder {out} already exists; pick a new folder")
-    env = gym.make("PACTS/PushBarrier-v0", obs_type="pixels_state" if camera else "state")
-    u = env.unwrapped
-    features = {
-        "observation.state": {
-            "dtype": "float32",
-            "shape": [len(u.state_names)],
-            "names": u.state_names,
-        },
-        "action": {"dtype": "float32", "shape": [len(u.action_names)], "names": u.action_names},
-        "observation.predicates": {
-            "dtype": "float32",
-            "shape": [len(u.predicate_names)],
-            "names": u.predicate_names,
-        },
-        "skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)},
-    }
-    if camera:
-        size = u.camera_size
-        features[CAMERA_KEY] = {
-            "dtype": "video",
-            "shape": [size, size, 3],
-            "names": ["height", "width", "channels"],
-        }
-    attempts = 0
-    try:
-        writer = LeRobotWriter(
-            out, fps=round(u.control_hz), robot_type="push_barrier", features=features
-        )
-        with writer, tqdm(total=episodes, desc="push_barrier demos", unit="episode") as bar:
-            while writer.num_episodes < episodes:
-                if attempts >= MAX_ATTEMPTS_PER_EPISODE * episodes:
-                    raise RuntimeError(
-                        f"only {writer.num_episodes} of {attempts} expert episodes succeeded"
-                    )
-                expert = PushBarrierExpert(seed=seed + attempts)
-                frames = demonstration(env, expert, seed=seed + attempts)
-                attempts += 1
-                if frames is None:
-                    tqdm.write(f"push_barrier: the expert failed with seed {seed + attempts - 1}")
-                    continue
-                writer.add_frames(frames, task=TASK)
-                writer.save_episode()
-                bar.update()
-    finally:
-        env.close()
-    return out
+    skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
+    return write_demos(
+        out, env_id="PACTS/PushBarrier-v0", name="push_barrier", task=TASK, episodes=episodes,
+        seed=seed, camera=camera,
+        features=lambda u: demo_features(u, "observation.predicates", camera, skill_index),
+        episode=lambda env, s: demonstration(env, PushBarrierExpert(seed=s), seed=s),
+    )
 
 
 def demonstration(env, expert: PushBarrierExpert, *, seed: int, order: list[str] | None = None):
