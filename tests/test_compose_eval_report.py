@@ -7,7 +7,7 @@ def row(goal, perturbed, success, perturbations=(), seen=None, replans=0):
     return {"goal": goal, "perturbed": perturbed, "success": success, "result": "FAILED",
             "message": "no plan", "replans": replans, "seconds": 10.0,
             "goal_to_first_action_ms": 50.0, "perturbations": list(perturbations),
-            "perturbation_seen": seen}
+            "perturbation_seen": seen, "skill_rate_hz": 20.0}
 
 
 def test_the_goals_are_the_15_nonempty_subsets_of_four_cubes():
@@ -23,6 +23,6 @@ def test_the_report_counts_success_and_the_perturbations_that_landed():
             row("(and (packed red) (packed green))", True, False, ["unpack red"], True, 2),
             row("(packed green)", True, True)]
     text = report(rows, seeds=1, wall_s=60.0)
-    assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 0 | 0 |" in text
-    assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 2 | 1 |" in text
+    assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 20.0 | 0 | 0 |" in text
+    assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 20.0 | 2 | 1 |" in text
     assert "| `(packed blue)` | no | FAILED: no plan | 0 | 10.0 |" in text

@@ -53,6 +53,8 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     client.retreat()
     time.sleep(SETTLE_S)
     summary = run.summary()
+    end = run.ended_at or time.monotonic()
+    summary["skill_rate_hz"] = round(client.skill_rate_hz(run.first_action_at or end, end), 1)
     summary["goal_holds_in_oracle"] = all(client.oracle.get(f"(packed {c})") for c in colors)
     summary["success"] = run.succeeded and summary["goal_holds_in_oracle"]
     summary["cubes"] = len(colors)
@@ -76,8 +78,9 @@ def report(rows: list[dict], seeds: int, wall_s: float) -> str:
         "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
-        "| goal -> first action (ms, median) | perturbations landed | seen and recovered |",
-        "|---|---|---|---|---|---|---|---|",
+        "| goal -> first action (ms, median) | skill actions / s (median) "
+        "| perturbations landed | seen and recovered |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for perturbed in (False, True):
         part = [r for r in rows if r["perturbed"] == perturbed]
@@ -90,6 +93,7 @@ def report(rows: list[dict], seeds: int, wall_s: float) -> str:
             f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
             f"{np.mean([r['seconds'] for r in part]):.1f} | "
             f"{np.median(firsts) if firsts else float('nan'):.0f} | "
+            f"{np.median([r.get('skill_rate_hz', np.nan) for r in part]):.1f} | "
             f"{sum(bool(r['perturbations']) for r in part)} | "
             f"{sum(bool(r['perturbation_seen']) and r['success'] for r in part)} |"
         )
