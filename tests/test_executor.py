@@ -338,14 +338,21 @@ def test_a_skill_that_times_out_half_way_is_rolled_back_and_retried(cubes, rollb
         assert "no plan reaches (packed red)" in executor.message
 
 
-def test_after_a_failed_step_the_next_waits_for_the_recovery_pause(cubes):
-    config = ExecutorConfig(skill_timeout_s=1.0, recovery_pause_s=0.5, max_step_failures=2)
+def test_after_a_step_ends_or_fails_the_next_waits_for_the_step_pause(cubes):
+    config = ExecutorConfig(skill_timeout_s=1.0, step_pause_s=0.5, max_step_failures=2)
     world, handles, executor = cube_setup(cubes, config=config, scripts={"red": {}})
     executor.set_goal("(packed red)")
     events = run(executor, world)
     starts = [e.time for e in events if e.kind is EventKind.SKILL_STARTED]
     timeout = next(e.time for e in events if e.kind is EventKind.SKILL_TIMEOUT)
     assert len(starts) == 2 and starts[1] - timeout == pytest.approx(0.5, abs=2 * DT)
+    world, handles, executor = cube_setup(cubes, config=config)
+    executor.set_goal("(and (packed red) (packed blue))")
+    events = run(executor, world)
+    assert executor.status is PlanState.SUCCEEDED
+    done = next(e.time for e in events if e.kind is EventKind.STEP_SUCCEEDED)
+    second = [e.time for e in events if e.kind is EventKind.SKILL_STARTED][1]
+    assert second - done == pytest.approx(0.5, abs=2 * DT)
 
 
 def test_a_skill_that_reports_a_fault_fails_at_once_without_waiting_for_the_timeout(cubes):
@@ -422,7 +429,7 @@ def test_a_goal_that_already_holds_succeeds_at_once(cubes):
 @pytest.mark.parametrize("field, value, named", [
     ("threshold", 1.0, "threshold"), ("debounce", 0, "debounce"),
     ("skill_timeout_s", 0.0, "skill_timeout_s"), ("max_replans", -1, "max_replans"),
-    ("recovery_pause_s", -1.0, "recovery_pause_s"),
+    ("step_pause_s", -1.0, "step_pause_s"),
     ("max_step_failures", 0, "max_step_failures"), ("state_source", "camera", "state_source"),
 ])
 def test_config_is_validated(field, value, named):

@@ -6,8 +6,8 @@ launch:
 - arg: {name: models, default: models/cube_packing}
 - arg: {name: state_source, default: beliefs}
 # A pack takes 2.5-3.5 s (50-70 control steps) on a free CPU; 15 s leaves room for regrasps
-# and for a loaded machine. A skill that fails is stopped, the arm goes home (1.5 s) and the
-# planner retries from the rolled-back state.
+# and for a loaded machine. After every step the arm goes home (1.5 s), where the skills
+# start most reliably; a skill that failed is retried from the rolled-back state.
 - arg: {name: skill_timeout_s, default: "15.0"}
 - arg: {name: max_step_failures, default: "3"}
 - node:
@@ -57,5 +57,5 @@ launch:
     - {name: state_source, value: $(var state_source)}
     - {name: skill_timeout_s, value: $(var skill_timeout_s)}
     - {name: max_step_failures, value: $(var max_step_failures)}
-    - {name: recovery_service, value: /sim_bridge/home}
-    - {name: recovery_pause_s, value: 2.0}
+    - {name: home_service, value: /sim_bridge/home}
+    - {name: step_pause_s, value: 2.0}

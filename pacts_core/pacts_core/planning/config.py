@@ -23,8 +23,8 @@ class ExecutorConfig:
         its action changes as they were when it started, so the plan can retry it; without
         this, a skill that stops half-way (gripper closed, nothing packed) may leave a state
         from which no action applies.
-    recovery_pause_s: after a failed step, wait this long before any step starts (the time
-        a robot driver's recovery motion, e.g. going home, takes).
+    step_pause_s: after a step ends (its effects hold, or it failed), wait this long before
+        the next starts: the time the robot's motion to its ready pose takes.
     """
 
     engine: str = "pyperplan"
@@ -36,7 +36,7 @@ class ExecutorConfig:
     state_source: str = "beliefs"
     belief_scope: str = "effects"
     rollback_failed_steps: bool = True
-    recovery_pause_s: float = 0.0
+    step_pause_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.engine:
@@ -51,8 +51,8 @@ class ExecutorConfig:
             raise ValueError(f"max_replans must be >= 0, got {self.max_replans}")
         if self.max_step_failures < 1:
             raise ValueError(f"max_step_failures must be >= 1, got {self.max_step_failures}")
-        if self.recovery_pause_s < 0.0:
-            raise ValueError(f"recovery_pause_s must be >= 0, got {self.recovery_pause_s}")
+        if self.step_pause_s < 0.0:
+            raise ValueError(f"step_pause_s must be >= 0, got {self.step_pause_s}")
         if self.belief_scope not in ("effects", "all"):
             raise ValueError(f"belief_scope must be 'effects' or 'all', got '{self.belief_scope}'")
         if self.state_source not in STATE_SOURCES:

@@ -264,6 +264,7 @@ class Executor:
         state, monitor, skill = self._tracker.state, self._monitors[self._step], self._active
         if monitor.action.effects_hold(state):
             self._stop_active(f"effects of {monitor.action.name} hold")
+            self._resume_at = self._now + self.config.step_pause_s
             self._emit(EventKind.STEP_SUCCEEDED, f"{skill} achieved {monitor.action.effect.text}")
             self._step += 1
             return
@@ -287,7 +288,7 @@ class Executor:
 
     def _fail_step(self, monitor, state: State, kind: EventKind, what: str, reason: str) -> None:
         self._stop_active(what)
-        self._resume_at = self._now + self.config.recovery_pause_s
+        self._resume_at = self._now + self.config.step_pause_s
         if self.config.rollback_failed_steps:
             state = self._roll_back(monitor.action)
         self._failures[(monitor.action.name, state)] += 1

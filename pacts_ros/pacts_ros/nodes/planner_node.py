@@ -28,7 +28,7 @@ Trigger = msg_type("std_srvs/srv/Trigger")
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
 Header = msg_type("std_msgs/msg/Header")
-RECOVER_AFTER = (EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT)
+STEP_ENDS = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT)
 
 
 def parse_skills(text: str) -> dict[str, dict[str, str]]:
@@ -65,11 +65,12 @@ class PlannerNode(Node):
             max_step_failures=self.declare_parameter("max_step_failures", 2).value,
             state_source=self.declare_parameter("state_source", "beliefs").value,
             rollback_failed_steps=self.declare_parameter("rollback_failed_steps", True).value,
-            recovery_pause_s=self.declare_parameter("recovery_pause_s", 0.0).value,
+            step_pause_s=self.declare_parameter("step_pause_s", 0.0).value,
         )
-        # A std_srvs/Trigger the robot driver offers for a safe stop, e.g. /sim_bridge/home.
-        recovery = self.declare_parameter("recovery_service", "").value
-        self.recovery_client = self.create_client(Trigger, recovery) if recovery else None
+        # A std_srvs/Trigger of the robot driver, called when a step ends: its safe stop and
+        # ready pose, e.g. /sim_bridge/home.
+        home = self.declare_parameter("home_service", "").value
+        self.home_client = self.create_client(Trigger, home) if home else None
         tick_hz = self.declare_parameter("tick_hz", 20.0).value
         self.problem = PlanningProblem.from_files(shared_file(domain), shared_file(problem))
         self.handles = {s: RosSkillHandle(self, s, spec["node"]) for s, spec in skills.items()}
@@ -148,15 +149,15 @@ class PlannerNode(Node):
         for event in events:
             self.get_logger().info(f"[{event.kind}] {event.message}")
             self.publish_status(event.message)
-            if event.kind in RECOVER_AFTER and self.recovery_client is not None:
-                self.recover()
+            if event.kind in STEP_ENDS and self.home_client is not None:
+                self.go_home()
 
-    def recover(self) -> None:
-        """Ask the driver for its safe stop; the executor waits recovery_pause_s meanwhile."""
-        if not self.recovery_client.service_is_ready():
-            self.get_logger().warn(f"recovery service {self.recovery_client.srv_name} is not up")
+    def go_home(self) -> None:
+        """Ask the driver for its ready pose; the executor waits step_pause_s meanwhile."""
+        if not self.home_client.service_is_ready():
+            self.get_logger().warn(f"home service {self.home_client.srv_name} is not up")
             return
-        self.recovery_client.call_async(Trigger.Request())
+        self.home_client.call_async(Trigger.Request())
 
     def publish_status(self, message: str) -> None:
         ex = self.executor_
