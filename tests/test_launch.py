@@ -147,3 +147,32 @@ def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path
            "SIGTERM" in output
     assert "[WARNING] [stubborn-3]: process exited with code -15 after being asked to stop" \
         in output
+
+
+def launched_parameters(process) -> dict:
+    args = process.cmd[process.cmd.index("--ros-args") + 1:]
+    merged = {}
+    for i, arg in enumerate(args):
+        if arg == "--params-file":
+            merged.update(yaml.safe_load(open(args[i + 1]))["/**"]["ros__parameters"])
+    return merged
+
+
+@pytest.mark.parametrize("launch,skills,planner", [
+    ("cube_packing.launch.yaml", ["pack_red", "pack_green", "pack_blue", "pack_yellow"],
+     {"home_service": "/sim_bridge/home", "step_pause_s": 2.0}),
+    ("push_barrier.launch.yaml", ["open_barrier", "align_t", "align_l"],
+     {"domain": "pddl/push_barrier/domain.pddl"}),
+])
+def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, launch, skills,
+                                                                     planner):
+    processes = LaunchFile(package_share("pacts_ros") / "launch" / launch, {},
+                           param_dir=tmp_path).parse()
+    params = {p.label.rsplit("-", 1)[0]: launched_parameters(p) for p in processes}
+    assert list(params) == ["sim_bridge", *skills, "planner"]
+    assert params["sim_bridge"]["env"] == launch.split(".")[0]
+    assert planner.items() <= params["planner"].items()
+    repo = package_share("pacts_ros").parent
+    for skill in skills:
+        assert params[skill]["skill"] == skill
+        assert (repo / params[skill]["checkpoint"] / "model.safetensors").is_file()
