@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
 # Reproduces the shipped cube-packing skills: demonstrations -> toolkit segmentation ->
 # one PACTS model per skill -> float16 export into models/cube_packing/ -> evaluation alone.
-#   bash scripts/train_cube_skills.sh [work_dir] [steps]
+#   bash scripts/train_cube_skills.sh [work_dir] [steps] [episodes] [skills]
+# The shipped pack_red/green: 150 episodes, 5000 steps; pack_blue/yellow: 400 episodes, 8000.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 W=${1:-runs/cube_packing}
-STEPS=${2:-3000}
+STEPS=${2:-5000}
+EPISODES=${3:-150}
+SKILLS=${4:-red green blue yellow}
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
-[ -d "$W/demos" ] || $P record-demos --env cube_packing --out "$W/demos" --episodes 150 --seed 1000
+[ -d "$W/demos" ] || $P record-demos --env cube_packing --out "$W/demos" --episodes "$EPISODES" --seed 1000
 [ -d "$W/skills" ] || $P segment "$W/demos" --pddl pddl/cube_packing --from-oracle \
   --output-dir "$W/skills" --min-hold 2
-for c in red green blue yellow; do
+for c in $SKILLS; do
   $P train --config configs/cube_packing/pack_skill.yaml \
     --set dataset="$W/skills/pack_$c" output="$W/runs/pack_$c" skill="pack_$c" train.steps="$STEPS"
   $P export "$W/runs/pack_$c/last" "models/cube_packing/pack_$c"
