@@ -50,7 +50,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
                 perturbed_atom, pending = f"(packed {target})", False
                 client.perturb(f"unpack {target}")
         time.sleep(0.05)
-    client.retreat()
+    client.go_home()
     time.sleep(SETTLE_S)
     summary = run.summary()
     end = run.ended_at or time.monotonic()

@@ -21,7 +21,7 @@ from pacts_ros.paths import shared_file
 
 SCENARIOS = {
     "cube_packing": dict(
-        env="cube_packing", launch="launch/cube_packing.launch.yaml",
+        launch="launch/cube_packing.launch.yaml",
         skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
         goal="(and (packed red) (packed yellow))",
         perturb="unpack red",
@@ -29,7 +29,7 @@ SCENARIOS = {
         perturbed_atom="(packed red)",
     ),
     "push_barrier": dict(
-        env="push_barrier", launch="launch/push_barrier.launch.yaml",
+        launch="launch/push_barrier.launch.yaml",
         skills=["open_barrier", "align_t", "align_l"],
         goal="(aligned t)",
         perturb="close_barrier",
@@ -149,8 +149,7 @@ def run_demo(
                 print(line, flush=True)
                 last_line = line.split("]", 1)[1]
             time.sleep(0.1)
-        if scenario["env"] == "cube_packing":
-            client.retreat()
+        client.go_home()
         time.sleep(SETTLE_S)
         result = run.summary()
         result["perturbation_seen"] = run.saw_after_perturbation(scenario["perturbed_atom"])

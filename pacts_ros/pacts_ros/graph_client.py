@@ -95,7 +95,6 @@ class GraphClient(Node):
         self.status_count = 0
         self.oracle: dict[str, bool] = {}
         self.observations = 0
-        self.state = np.zeros(0, np.float32)
         self.chunk_times: list[tuple[float, int]] = []
         self.run: GoalRun | None = None
         self.lock = threading.Lock()
@@ -179,7 +178,6 @@ class GraphClient(Node):
 
     def on_observation(self, msg) -> None:
         self.observations += 1
-        self.state = np.asarray(msg.state, np.float32)
 
     def on_image(self, msg) -> None:
         image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
@@ -240,10 +238,12 @@ class GraphClient(Node):
             self.run.perturbations.append((time.monotonic(), kind))
         return bool(response.success), response.message
 
-    def retreat(self) -> None:
-        """Cube packing: send the arm home with the gripper open, as a robot does after a task,
-        so the oracle judges the scene untouched (a cube the gripper touches is not packed)."""
-        self.call(self.home_client, Trigger.Request())
+    def go_home(self) -> tuple[bool, str]:
+        """Send the robot to its ready pose (cube packing: gripper open, arm lifted), as after a
+        task, so the oracle judges the scene untouched (a cube the gripper touches is not
+        packed); an env without a home motion answers so."""
+        response = self.call(self.home_client, Trigger.Request())
+        return bool(response.success), response.message
 
     def reset_sim(self) -> None:
         self.call(self.reset_client, Trigger.Request())
