@@ -6,15 +6,21 @@
 Cube packing, pack_<c>: c is not packed, the gripper is empty at its start pose, and a seeded
 random subset of the other cubes is already packed. PushBarrier: open_barrier from a fresh
 scene; align_<b> with the barrier open and the other block, at random, already aligned.
+
+With --chains N (cube packing), the skills instead run one after another from a fresh scene,
+all four cubes in a seeded random order, the arm going home before every attempt and a
+failed skill retried up to 3 times, as the planner does: composition offline, without ROS.
 """
 
 import argparse
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
-from pacts_core.evaluation.skill_eval import evaluate_skill
+from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
 from pacts_core.inference import load_policy
+from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
@@ -63,10 +69,15 @@ def main() -> int:
     parser.add_argument("--first-seed", type=int, default=10_000)
     parser.add_argument("--max-steps", type=int, help="per episode (default: the env's)")
     parser.add_argument("--execute-steps", type=int, default=8)
+    parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env_id, skills_of, max_steps = ENVS[args.env]
     skills = skills_of()
+    if args.chains:
+        if args.env != "cube_packing":
+            parser.error("--chains needs --env cube_packing")
+        return eval_chains(args, env_id, skills, max_steps)
     unknown = sorted(set(args.skills or []) - set(skills))
     if unknown:
         parser.error(f"unknown skills {unknown}; {args.env} has {sorted(skills)}")
@@ -82,6 +93,29 @@ def main() -> int:
         results.append(result)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+def eval_chains(args, env_id: str, skills: dict, max_steps: int) -> int:
+    policies = {s: load_policy(args.models / s, compile="trace") for s in skills}
+    effects = {s: skills[s][0] for s in skills}
+    env = gym.make(env_id)
+    chains = []
+    for seed in tqdm(range(args.first_seed, args.first_seed + args.chains), desc="chains"):
+        order = [f"pack_{COLORS[i]}" for i in np.random.default_rng(seed).permutation(4)]
+        chains.append(run_skill_chain(env, policies, effects, order, seed,
+                                      max_steps=args.max_steps or max_steps,
+                                      execute_steps=args.execute_steps))
+        print(json.dumps(chains[-1]), flush=True)
+    env.close()
+    tries = [n for c in chains for n in c["attempts"].values()]
+    summary = {"chains": len(chains),
+               "success_rate": float(np.mean([c["success"] for c in chains])),
+               "first_try_rate": float(np.mean([n == 1 for n in tries])),
+               "failed_skills": [c["failed"] for c in chains if not c["success"]]}
+    print(json.dumps(summary), flush=True)
+    if args.json:
+        args.json.write_text(json.dumps({"summary": summary, "chains": chains}, indent=2))
     return 0
 
 

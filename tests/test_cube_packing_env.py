@@ -109,6 +109,24 @@ def test_start_noise_stays_in_the_start_regions():
         assert env.predicates().tolist() == [False] * 8 + [True]
 
 
+def test_a_wider_start_noise_spreads_the_cubes_further_and_too_wide_is_refused():
+    narrow, wide = CubePackingEnv(), CubePackingEnv(start_noise_xy=0.03)
+    offsets = {"narrow": [], "wide": []}
+    for seed in range(20):
+        for name, env in (("narrow", narrow), ("wide", wide)):
+            env.reset(seed=seed)
+            for c in COLORS:
+                offsets[name].append(np.abs(env.data.xpos[env._cube_body[c]][:2]
+                                            - scene.START_XY[c]).max())
+    assert max(offsets["narrow"]) <= START_NOISE_XY + 1e-9
+    # 160 uniform draws in +-3 cm: the widest lies beyond +-1.5 cm unless all are inside.
+    assert START_NOISE_XY < max(offsets["wide"]) <= 0.03 + 1e-9
+    with pytest.raises(ValueError, match="start_noise_xy"):
+        CubePackingEnv(start_noise_xy=0.05)
+    with pytest.raises(ValueError, match="start_noise_xy"):
+        CubePackingEnv(start_noise_xy=-0.01)
+
+
 def test_cube_in_container_is_packed_only_below_rim_and_untouched(env):
     slot = scene.SLOT_XY["red"]
     set_cube(env, "red", (*slot, scene.CUBE_HALF))

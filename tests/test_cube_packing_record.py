@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from pacts_core.cli import main as pacts
 from pacts_core.data.lerobot import LeRobotDataset
+from sim_bridge.envs.cube_packing_scene import START_XY
 
 # Importing sim_bridge registers the gymnasium ids.
 from sim_bridge.experts.cube_packing import CAMERA_KEY, TASK, record_cube_packing
@@ -78,3 +79,24 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
         pacts(["record-demos", "--env", "pusht", "--out", str(tmp_path / "x")])
     with pytest.raises(ValueError, match="episodes"):
         record_cube_packing(tmp_path / "y", 0, 0, False)
+    assert pacts([*argv, "--env-arg", "start_noise_xy"]) == 2
+    assert "KEY=VALUE" in capsys.readouterr().err
+    assert pacts([*argv, "--env-arg", "start_noise_xy=0.5"]) == 2
+    assert "start_noise_xy must lie in" in capsys.readouterr().err
+    assert pacts([*argv, "--env-arg", "table_size=1"]) == 2
+    assert "table_size" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()
+
+
+def test_env_arguments_reach_the_recorded_env(tmp_path):
+    argv = ["record-demos", "--env", "cube_packing", "--episodes", "1", "--seed", "3"]
+    assert pacts([*argv, "--out", str(tmp_path / "wide"), "--env-arg", "start_noise_xy=0.03"]) == 0
+    assert pacts([*argv, "--out", str(tmp_path / "default")]) == 0
+    wide, default = (LeRobotDataset(tmp_path / n).episode(0)["observation.state"][0]
+                     for n in ("wide", "default"))
+    # Same seed, so the same uniform draws: +-3 cm doubles each cube's +-1.5 cm start offset.
+    env = gym.make("PACTS/CubePacking-v0").unwrapped
+    red = env.state_names.index("red_x")
+    start = np.array(START_XY["red"])
+    np.testing.assert_allclose(wide[red:red + 2] - start, 2 * (default[red:red + 2] - start),
+                               atol=1e-6)

@@ -1,5 +1,6 @@
 """A skill evaluated alone (evaluation.skill_eval), with scripted PushBarrier button pressers
-whose beliefs are the true future, the future shifted by one step, or silence."""
+whose beliefs are the true future, the future shifted by one step, or silence; and chains of
+skills in one scene, with the scripted cube-packing expert as the skills."""
 
 import copy
 
@@ -7,7 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
-from pacts_core.evaluation.skill_eval import evaluate_skill
+from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
+from sim_bridge.experts.cube_packing import CubePackingExpert
 
 ENV_ID = "PACTS/PushBarrier-v0"
 EFFECTS = {"(barrier_open)": True}
@@ -62,3 +64,50 @@ def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():
     assert 0.8 < late["belief_macro_f1"] < 1.0
     still = evaluate(ButtonPresser(move=False))
     assert still["success_rate"] == 0.0 and np.isnan(still["mean_steps_success"])
+
+
+class ScriptedPacker:
+    """The cube-packing expert for one cube, as a skill; its beliefs are the oracle now."""
+
+    n_obs_steps = 1
+
+    def __init__(self, env, color: str, move: bool = True):
+        self.env, self.color, self.move = env.unwrapped, color, move
+        self.skill = f"pack_{color}"
+        self.expert = CubePackingExpert(seed=0)
+
+    def sample(self, history, seed=None):
+        if seed % 100_003 == 0:  # run_skill_from starts counting steps at 0
+            self.expert.reset(self.env, order=[self.color])
+        action = self.expert.act(history[-1]) if self.move else history[-1][:4]
+        return action[None].astype(np.float32), self.env.predicates()[None].astype(float)
+
+
+def cube_effects(color: str) -> dict[str, bool]:
+    return {f"(packed {color})": True, "(gripper_empty)": True, f"(holding {color})": False}
+
+
+def test_a_chain_of_scripted_packers_packs_every_cube_at_the_first_try():
+    env = gym.make("PACTS/CubePacking-v0")
+    order = ["green", "red", "yellow", "blue"]
+    policies = {f"pack_{c}": ScriptedPacker(env, c) for c in order}
+    effects = {f"pack_{c}": cube_effects(c) for c in order}
+    result = run_skill_chain(env, policies, effects, list(policies), seed=5, execute_steps=1,
+                             max_steps=300)
+    assert result["success"] and result["failed"] is None
+    assert result["attempts"] == dict.fromkeys(policies, 1)
+    assert env.unwrapped.predicates().tolist() == [False] * 4 + [True] * 5
+
+
+def test_a_chain_stops_at_a_skill_that_fails_every_retry():
+    env = gym.make("PACTS/CubePacking-v0")
+    policies = {"pack_red": ScriptedPacker(env, "red"),
+                "pack_blue": ScriptedPacker(env, "blue", move=False),
+                "pack_green": ScriptedPacker(env, "green")}
+    effects = {s: cube_effects(s.split("_")[1]) for s in policies}
+    result = run_skill_chain(env, policies, effects, list(policies), seed=5, max_attempts=2,
+                             execute_steps=1, max_steps=250)
+    assert not result["success"] and result["failed"] == "pack_blue"
+    assert result["attempts"] == {"pack_red": 1, "pack_blue": 2}  # green never ran
+    with pytest.raises(ValueError, match="home_path"):
+        run_skill_chain(gym.make(ENV_ID), {}, {}, [], seed=0)

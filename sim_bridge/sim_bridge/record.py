@@ -5,7 +5,10 @@ import importlib
 import sys
 from pathlib import Path
 
-# env name -> "module:function" taking (out, episodes, seed, camera); imported only when chosen.
+import yaml
+
+# env name -> "module:function" taking (out, episodes, seed, camera, **env_kwargs); imported
+# only when chosen.
 RECORDERS = {
     "cube_packing": "sim_bridge.experts.cube_packing:record_cube_packing",
     "push_barrier": "sim_bridge.experts.push_barrier:record_push_barrier",
@@ -24,6 +27,8 @@ def register(subparsers) -> None:
     parser.add_argument("--episodes", type=int, default=50, help="successful episodes to write")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--camera", action="store_true", help="also record the 96 x 96 camera")
+    parser.add_argument("--env-arg", action="append", default=[], metavar="KEY=VALUE",
+                        help="keyword argument of the env (a YAML value), e.g. start_noise_xy=0.03")
     parser.set_defaults(func=run)
 
 
@@ -34,12 +39,23 @@ def run(args: argparse.Namespace) -> int:
     if args.out.exists():
         print(f"pacts record-demos: {args.out} already exists; pick a new folder", file=sys.stderr)
         return 2
+    env_kwargs = {}
+    for item in args.env_arg:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            print(f"pacts record-demos: --env-arg must be KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        env_kwargs[key] = yaml.safe_load(value)
     module_name, function_name = RECORDERS[args.env].split(":")
     try:
         recorder = getattr(importlib.import_module(module_name), function_name)
     except (ImportError, AttributeError) as exc:
         print(f"pacts record-demos: no recorder for {args.env}: {exc}", file=sys.stderr)
         return 1
-    root = recorder(args.out, args.episodes, args.seed, args.camera)
+    try:
+        root = recorder(args.out, args.episodes, args.seed, args.camera, **env_kwargs)
+    except (TypeError, ValueError) as exc:  # an env keyword it does not take, or a bad value
+        print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
+        return 2
     print(f"wrote {args.episodes} {args.env} episodes to {root}")
     return 0

@@ -35,6 +35,23 @@ def run_skill_episode(
     hold: int = 2,
 ) -> SkillEpisode:
     obs, _ = env.reset(seed=seed, options=reset_options)
+    return run_skill_from(env, obs, policy, effects, seed, max_steps, execute_steps, hold)
+
+
+def run_skill_from(
+    env: gym.Env,
+    obs,
+    policy,
+    effects: dict[str, bool],
+    seed: int,
+    max_steps: int = 200,
+    execute_steps: int = 8,
+    hold: int = 2,
+    stop_on_beliefs: bool = False,
+) -> SkillEpisode:
+    """Runs the skill from the env's current state (`obs`), without a reset. It ends when the
+    oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
+    beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's."""
     names = list(env.unwrapped.predicate_names)
     targets = [(names.index(atom), value) for atom, value in effects.items()]
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
@@ -49,9 +66,11 @@ def run_skill_episode(
             # Row k of the chunk is the belief about the state after executing action k.
             beliefs.append(chunk_beliefs[k])
             oracle.append(info["predicates"])
-            held = held + 1 if all(info["predicates"][i] == v for i, v in targets) else 0
+            seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
+            held = held + 1 if all(seen[i] == v for i, v in targets) else 0
             if held >= hold:
-                return SkillEpisode(True, steps, np.array(beliefs), np.array(oracle))
+                success = all(info["predicates"][i] == v for i, v in targets)
+                return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle))
             if steps >= max_steps:
                 break
     return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle))
@@ -90,3 +109,38 @@ def evaluate_skill(
         "belief_accuracy": pooled.accuracy,
         "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
     }
+
+
+def run_skill_chain(
+    env: gym.Env,
+    policies: dict,
+    effects: dict[str, dict[str, bool]],
+    order: list[str],
+    seed: int,
+    max_attempts: int = 3,
+    **episode_kwargs,
+) -> dict:
+    """Runs the skills of `order` one after another in one episode, as the planner would:
+    a skill ends when its beliefs show its effects, the arm goes home (the env's `home_path`)
+    and the skill succeeded if the oracle then shows them; a failed skill is retried up to
+    `max_attempts` times. Returns the attempts each skill took and whether all succeeded."""
+    if not hasattr(env.unwrapped, "home_path"):
+        raise ValueError(f"{env.unwrapped.spec.id} has no home_path: skill chains need one")
+    obs, _ = env.reset(seed=seed)
+    names = list(env.unwrapped.predicate_names)
+    attempts = {}
+    for i, skill in enumerate(order):
+        for attempt in range(1, max_attempts + 1):
+            run_skill_from(env, obs, policies[skill], effects[skill],
+                           seed * 1_000 + i * 10 + attempt, stop_on_beliefs=True,
+                           **episode_kwargs)
+            for action in env.unwrapped.home_path():
+                obs, _, _, _, info = env.step(action)
+            attempts[skill] = attempt
+            if success := all(info["predicates"][names.index(a)] == v
+                              for a, v in effects[skill].items()):
+                break
+        if not success:
+            return {"seed": seed, "order": order, "success": False, "failed": skill,
+                    "attempts": attempts}
+    return {"seed": seed, "order": order, "success": True, "failed": None, "attempts": attempts}

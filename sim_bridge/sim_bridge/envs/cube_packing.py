@@ -17,6 +17,7 @@ from sim_bridge.envs import cube_packing_scene as scene  # noqa: E402
 
 OBS_TYPES = ("state", "pixels_state")
 START_NOISE_XY = 0.015  # +-1.5 cm
+MAX_START_NOISE_XY = 0.035  # start regions 12 cm apart in x keep 4 cm cubes 1 cm apart
 START_NOISE_YAW = np.deg2rad(17.0)
 SLOT_NOISE_XY = 0.005  # cubes that start packed vary a little around their slot
 SLOT_NOISE_YAW = np.deg2rad(10.0)
@@ -37,6 +38,7 @@ class CubePackingEnv(gym.Env):
         render_mode: str | None = None,
         camera_size: int = 96,
         render_size: tuple[int, int] = (240, 320),
+        start_noise_xy: float = START_NOISE_XY,
     ):
         if obs_type not in OBS_TYPES:
             raise ValueError(f"obs_type must be one of {OBS_TYPES}, got {obs_type!r}")
@@ -44,6 +46,10 @@ class CubePackingEnv(gym.Env):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         if camera_size <= 0 or min(render_size) <= 0:
             raise ValueError(f"image sizes must be positive: {camera_size}, {render_size}")
+        if not 0.0 <= start_noise_xy <= MAX_START_NOISE_XY:
+            raise ValueError(f"start_noise_xy must lie in [0, {MAX_START_NOISE_XY}] m (more lets "
+                             f"neighbouring cubes overlap), got {start_noise_xy}")
+        self.start_noise_xy = float(start_noise_xy)
         self.obs_type = obs_type
         self.render_mode = render_mode
         self.camera_size = camera_size
@@ -120,7 +126,7 @@ class CubePackingEnv(gym.Env):
             if c in packed:
                 self._place_cube(c, scene.SLOT_XY[c], SLOT_NOISE_XY, SLOT_NOISE_YAW)
             else:
-                self._place_cube(c, scene.START_XY[c], START_NOISE_XY, START_NOISE_YAW)
+                self._place_cube(c, scene.START_XY[c], self.start_noise_xy, START_NOISE_YAW)
         mujoco.mj_forward(m, d)
         return self._observation(), self._info(self.predicates())
 
@@ -181,7 +187,7 @@ class CubePackingEnv(gym.Env):
         predicates = self.predicates()
         if not (predicates[j] or predicates[len(self.colors) + j]):
             return False, f"{color} is neither packed nor held"
-        self._place_cube(color, scene.START_XY[color], START_NOISE_XY, START_NOISE_YAW)
+        self._place_cube(color, scene.START_XY[color], self.start_noise_xy, START_NOISE_YAW)
         mujoco.mj_forward(self.model, self.data)
         return True, f"{color} moved back to its start region"
 

@@ -199,17 +199,17 @@ class CubePackingExpert:
             yield self._action()
 
 
-def record_cube_packing(out, episodes: int, seed: int, camera: bool) -> Path:
+def record_cube_packing(out, episodes: int, seed: int, camera: bool, **env_kwargs) -> Path:
     """Write `episodes` successful monolithic demonstrations (all four cubes, random order) as a
     LeRobot v3 dataset at `out`. Attempt k resets the env with seed `seed + k`; failures are
     skipped. Features: state, action, the oracle's per-step predicates, and the 96 x 96 camera
-    as video when `camera`."""
+    as video when `camera`. `env_kwargs` go to gym.make (e.g. `start_noise_xy`)."""
     expert = CubePackingExpert(seed=seed)
     return write_demos(
         out, env_id="PACTS/CubePacking-v0", name="cube_packing", task=TASK, episodes=episodes,
         seed=seed, camera=camera,
         features=lambda u: demo_features(u, "observation.oracle_predicates", camera),
-        episode=lambda env, s: demonstration(env, expert, seed=s),
+        episode=lambda env, s: demonstration(env, expert, seed=s), env_kwargs=env_kwargs,
     )
 
 

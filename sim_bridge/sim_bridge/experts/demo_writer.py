@@ -50,17 +50,19 @@ def write_demos(
     camera: bool,
     features: Callable[[object], dict],
     episode: Callable[[gym.Env, int], dict[str, np.ndarray] | None],
+    env_kwargs: dict | None = None,
 ) -> Path:
     """Attempt k runs `episode(env, seed + k)`; its frames are written unless it returns None.
 
     features: the feature spec, from the unwrapped env.
+    env_kwargs: passed to gym.make (e.g. a wider start distribution).
     """
     if int(episodes) != episodes or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes}")
     out = Path(out)
     if out.exists():
         raise FileExistsError(f"dataset folder {out} already exists; pick a new folder")
-    env = gym.make(env_id, obs_type="pixels_state" if camera else "state")
+    env = gym.make(env_id, obs_type="pixels_state" if camera else "state", **(env_kwargs or {}))
     u = env.unwrapped
     attempts = 0
     try:
