@@ -145,11 +145,14 @@ def run_compose_eval(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("compose-eval", help="composition success over the ROS graph")
-    parser.add_argument("--out", default="outputs/compose_eval")
+    parser.add_argument("--out", default="outputs/compose_eval",
+                        help="folder for report.md, report.json and the stack's logs")
     parser.add_argument("--seeds", type=int, default=1, help="repetitions of the 15 goals")
     parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
-    parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both")
+    parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both",
+                        help="unpack the first goal cube taken as packed: never, always, or both")
     parser.add_argument("--timeout", type=float, default=90.0, help="seconds per goal")
     parser.add_argument("--limit", type=int, default=0, help="only the first N goals (smoke runs)")
-    parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE")
+    parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE",
+                        help="arguments of cube_packing.launch.yaml")
     parser.set_defaults(func=run_compose_eval)
