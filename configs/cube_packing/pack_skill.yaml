@@ -8,7 +8,7 @@ policy:
   backbone: {kind: unet, down_dims: [32, 64, 128], kernel_size: 5, n_groups: 8}
   objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 8, sampler: ddim}
 train:
-  steps: 3000
+  steps: 10000  # the shipped skills (models/cube_packing/MODEL_CARD.md)
   batch_size: 128
   lr: 1.0e-3
   warmup_steps: 200
