@@ -8,8 +8,9 @@ random subset of the other cubes is already packed. PushBarrier: open_barrier fr
 scene; align_<b> with the barrier open and the other block, at random, already aligned.
 
 With --chains N (cube packing), the skills instead run one after another from a fresh scene,
-all four cubes in a seeded random order, the arm going home before every attempt and a
-failed skill retried up to 3 times, as the planner does: composition offline, without ROS.
+all four cubes in a seeded random order, each ending on its own beliefs, the arm going home
+after every attempt and a failed skill retried up to 3 times, as the planner does:
+composition offline, without ROS.
 """
 
 import argparse
@@ -75,8 +76,8 @@ def main() -> int:
     env_id, skills_of, max_steps = ENVS[args.env]
     skills = skills_of()
     if args.chains:
-        if args.env != "cube_packing":
-            parser.error("--chains needs --env cube_packing")
+        if args.env != "cube_packing" or args.skills:
+            parser.error("--chains needs --env cube_packing and runs all four skills (no --skills)")
         return eval_chains(args, env_id, skills, max_steps)
     unknown = sorted(set(args.skills or []) - set(skills))
     if unknown:

@@ -24,6 +24,16 @@ class SkillEpisode:
     """[N, J] oracle predicates after that step."""
 
 
+def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bool]]:
+    """(index into the env's predicate vector, wanted value) for each effect atom."""
+    names = list(env.unwrapped.predicate_names)
+    return [(names.index(atom), value) for atom, value in effects.items()]
+
+
+def effects_hold(values, targets: list[tuple[int, bool]]) -> bool:
+    return all(values[i] == v for i, v in targets)
+
+
 def run_skill_episode(
     env: gym.Env,
     policy,
@@ -52,8 +62,7 @@ def run_skill_from(
     """Runs the skill from the env's current state (`obs`), without a reset. It ends when the
     oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
     beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's."""
-    names = list(env.unwrapped.predicate_names)
-    targets = [(names.index(atom), value) for atom, value in effects.items()]
+    targets = effect_targets(env, effects)
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
     beliefs, oracle = [], []
     held = steps = 0
@@ -67,9 +76,9 @@ def run_skill_from(
             beliefs.append(chunk_beliefs[k])
             oracle.append(info["predicates"])
             seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
-            held = held + 1 if all(seen[i] == v for i, v in targets) else 0
+            held = held + 1 if effects_hold(seen, targets) else 0
             if held >= hold:
-                success = all(info["predicates"][i] == v for i, v in targets)
+                success = effects_hold(info["predicates"], targets)
                 return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle))
             if steps >= max_steps:
                 break
@@ -127,7 +136,6 @@ def run_skill_chain(
     if not hasattr(env.unwrapped, "home_path"):
         raise ValueError(f"{env.unwrapped.spec.id} has no home_path: skill chains need one")
     obs, _ = env.reset(seed=seed)
-    names = list(env.unwrapped.predicate_names)
     attempts = {}
     for i, skill in enumerate(order):
         for attempt in range(1, max_attempts + 1):
@@ -137,8 +145,7 @@ def run_skill_chain(
             for action in env.unwrapped.home_path():
                 obs, _, _, _, info = env.step(action)
             attempts[skill] = attempt
-            if success := all(info["predicates"][names.index(a)] == v
-                              for a, v in effects[skill].items()):
+            if success := effects_hold(info["predicates"], effect_targets(env, effects[skill])):
                 break
         if not success:
             return {"seed": seed, "order": order, "success": False, "failed": skill,
