@@ -117,3 +117,32 @@ def test_bad_orders_and_configs_are_rejected(env):
         CubePackingExpertConfig(release_command=1.0)
     with pytest.raises(ValueError, match="carry_z"):
         CubePackingExpertConfig(carry_z=0.01)
+    with pytest.raises(ValueError, match="execution_noise_xy"):
+        CubePackingExpertConfig(execution_noise_xy=-0.01)
+    with pytest.raises(ValueError, match="execution_noise_corr"):
+        CubePackingExpertConfig(execution_noise_corr=1.0)
+
+
+def test_execution_noise_moves_the_executed_target_and_keeps_the_command_smooth():
+    env = gym.make("PACTS/CubePacking-v0")
+    config = CubePackingExpertConfig(execution_noise_xy=0.01)
+    expert = CubePackingExpert(config=config, seed=0)
+    obs, _ = env.reset(seed=0)
+    expert.reset(env)
+    offsets = []
+    while not expert.done:
+        command = expert.act(obs)
+        executed = expert.executed(command)
+        offsets.append(executed[:2] - command[:2])
+        np.testing.assert_array_equal(executed[2:], command[2:])  # height and gripper untouched
+        obs, _, _, truncated, _ = env.step(executed)
+        if truncated:
+            break
+    offsets = np.array(offsets)
+    # An AR(1) offset with stationary std 1 cm: over ~250 correlated steps the sample std lands
+    # well inside 0.5-1.6 cm, and consecutive offsets differ by ~4 mm (sqrt(1 - 0.9^2) cm), not 1.
+    assert 0.005 < offsets.std() < 0.016, offsets.std()
+    assert np.abs(np.diff(offsets, axis=0)).max() < 0.025
+    env.close()
+    # Without noise the executed action is the command itself.
+    assert CubePackingExpert(seed=0).executed(command) is command

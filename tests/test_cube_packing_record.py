@@ -85,6 +85,12 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert "start_noise_xy must lie in" in capsys.readouterr().err
     assert pacts([*argv, "--env-arg", "table_size=1"]) == 2
     assert "table_size" in capsys.readouterr().err
+    assert pacts([*argv, "--expert-arg", "execution_noise_xy"]) == 2
+    assert "--expert-arg must be KEY=VALUE" in capsys.readouterr().err
+    assert pacts([*argv, "--expert-arg", "execution_noise_xy=-1"]) == 2
+    assert "execution_noise_xy must be >= 0" in capsys.readouterr().err
+    assert pacts([*argv, "--expert-arg", "gripper_colour=1"]) == 2
+    assert "gripper_colour" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
 
 
@@ -100,3 +106,20 @@ def test_env_arguments_reach_the_recorded_env(tmp_path):
     start = np.array(START_XY["red"])
     np.testing.assert_allclose(wide[red:red + 2] - start, 2 * (default[red:red + 2] - start),
                                atol=1e-6)
+
+
+def test_expert_arguments_reach_the_expert(tmp_path):
+    argv = ["record-demos", "--env", "cube_packing", "--episodes", "1", "--seed", "3"]
+    out = tmp_path / "noisy"
+    assert pacts([*argv, "--out", str(out), "--expert-arg", "execution_noise_xy=0.01"]) == 0
+    episode = LeRobotDataset(out).episode(0)
+    # The recorded actions are the expert's commands, not what the env executed: replaying them
+    # open loop no longer reproduces the recorded states.
+    env = gym.make("PACTS/CubePacking-v0")
+    obs, _ = env.reset(seed=3)
+    gap = 0.0
+    for state, action in zip(episode["observation.state"], episode["action"], strict=True):
+        gap = max(gap, float(np.abs(state - obs).max()))
+        obs, *_ = env.step(action)
+    env.close()
+    assert gap > 1e-3, gap

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import yaml
 
-# env name -> "module:function" taking (out, episodes, seed, camera, **env_kwargs); imported
-# only when chosen.
+# env name -> "module:function" taking (out, episodes, seed, camera, expert, **env_kwargs);
+# imported only when chosen.
 RECORDERS = {
     "cube_packing": "sim_bridge.experts.cube_packing:record_cube_packing",
     "push_barrier": "sim_bridge.experts.push_barrier:record_push_barrier",
@@ -29,6 +29,9 @@ def register(subparsers) -> None:
     parser.add_argument("--camera", action="store_true", help="also record the 96 x 96 camera")
     parser.add_argument("--env-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="keyword argument of the env (a YAML value), e.g. start_noise_xy=0.03")
+    parser.add_argument("--expert-arg", action="append", default=[], metavar="KEY=VALUE",
+                        help="field of the expert's config (a YAML value), e.g. "
+                        "execution_noise_xy=0.006 (cube_packing)")
     parser.set_defaults(func=run)
 
 
@@ -39,13 +42,12 @@ def run(args: argparse.Namespace) -> int:
     if args.out.exists():
         print(f"pacts record-demos: {args.out} already exists; pick a new folder", file=sys.stderr)
         return 2
-    env_kwargs = {}
-    for item in args.env_arg:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            print(f"pacts record-demos: --env-arg must be KEY=VALUE, got {item!r}", file=sys.stderr)
-            return 2
-        env_kwargs[key] = yaml.safe_load(value)
+    try:
+        env_kwargs = _keyword_args(args.env_arg, "--env-arg")
+        expert_kwargs = _keyword_args(args.expert_arg, "--expert-arg")
+    except ValueError as exc:
+        print(f"pacts record-demos: {exc}", file=sys.stderr)
+        return 2
     module_name, function_name = RECORDERS[args.env].split(":")
     try:
         recorder = getattr(importlib.import_module(module_name), function_name)
@@ -53,9 +55,22 @@ def run(args: argparse.Namespace) -> int:
         print(f"pacts record-demos: no recorder for {args.env}: {exc}", file=sys.stderr)
         return 1
     try:
-        root = recorder(args.out, args.episodes, args.seed, args.camera, **env_kwargs)
-    except (TypeError, ValueError) as exc:  # an env keyword it does not take, or a bad value
+        root = recorder(
+            args.out, args.episodes, args.seed, args.camera, expert=expert_kwargs, **env_kwargs
+        )
+    except (TypeError, ValueError) as exc:  # a keyword the env or expert lacks, or a bad value
         print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {args.episodes} {args.env} episodes to {root}")
     return 0
+
+
+def _keyword_args(items: list[str], flag: str) -> dict:
+    """["key=value", ...] -> {key: YAML value}; a malformed item raises ValueError naming it."""
+    kwargs = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{flag} must be KEY=VALUE, got {item!r}")
+        kwargs[key] = yaml.safe_load(value)
+    return kwargs

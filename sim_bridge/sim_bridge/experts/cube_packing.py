@@ -31,6 +31,8 @@ class CubePackingExpertConfig:
     position_tolerance: float = 0.004  # m between the gripper and a waypoint to end a move
     move_timeout_steps: int = 10  # steps a move may wait for the gripper after the command arrives
     max_attempts: int = 3  # grasp or placement retries per cube
+    execution_noise_xy: float = 0.0  # m: std of a smooth offset added to the executed xy target
+    execution_noise_corr: float = 0.9  # per-step correlation of that offset (AR(1) process)
 
     def __post_init__(self):
         positive = {
@@ -54,6 +56,12 @@ class CubePackingExpertConfig:
             raise ValueError(f"hover_z {self.hover_z} must lie above grasp_z {self.grasp_z}")
         if self.settle_steps < 0 or self.move_timeout_steps < 0:
             raise ValueError("settle_steps and move_timeout_steps must be >= 0")
+        if self.execution_noise_xy < 0:
+            raise ValueError(f"execution_noise_xy must be >= 0, got {self.execution_noise_xy}")
+        if not 0.0 <= self.execution_noise_corr < 1.0:
+            raise ValueError(
+                f"execution_noise_corr must lie in [0, 1), got {self.execution_noise_corr}"
+            )
 
 
 class CubePackingExpert:
@@ -86,6 +94,7 @@ class CubePackingExpert:
         self._target: np.ndarray | None = None
         self._command = 0.0
         self._speed = 0.0
+        self._offset = np.zeros(2)
         self.skill = f"pack_{self.order[0]}" if self.order else None
         self.done = not self.order
         self._script = self._run()
@@ -103,6 +112,23 @@ class CubePackingExpert:
                 self.done = True
                 self.skill = None
         return self._action()
+
+    def executed(self, action: np.ndarray) -> np.ndarray:
+        """The action to execute: `action` with the current execution-noise offset on its xy.
+
+        DART-style: the demonstration records `action` (the expert's command) but the robot
+        follows the disturbed one, so the data also covers states a little off the expert's path,
+        labelled with the command that corrects them (off-centre grasps, cubes packed off-slot).
+        """
+        cfg = self.config
+        if cfg.execution_noise_xy == 0.0:
+            return action
+        rho = cfg.execution_noise_corr
+        innovation = self.rng.normal(0.0, cfg.execution_noise_xy * np.sqrt(1 - rho**2), size=2)
+        self._offset = rho * self._offset + innovation
+        out = np.array(action, dtype=np.float32)
+        out[:2] += self._offset
+        return out
 
     # ---- reading the state ---------------------------------------------------------------
 
@@ -168,7 +194,9 @@ class CubePackingExpert:
             delta = goal - self._target
             dist = float(np.linalg.norm(delta))
             if dist < 1e-9:
-                close = np.linalg.norm(self._gripper() - goal) < cfg.position_tolerance
+                # Judged against the executed target, so execution noise does not stall a move.
+                executed = goal + np.array([*self._offset, 0.0])
+                close = np.linalg.norm(self._gripper() - executed) < cfg.position_tolerance
                 if close or waited >= cfg.move_timeout_steps:
                     return
                 waited += 1
@@ -199,12 +227,15 @@ class CubePackingExpert:
             yield self._action()
 
 
-def record_cube_packing(out, episodes: int, seed: int, camera: bool, **env_kwargs) -> Path:
+def record_cube_packing(
+    out, episodes: int, seed: int, camera: bool, expert: dict | None = None, **env_kwargs
+) -> Path:
     """Write `episodes` successful monolithic demonstrations (all four cubes, random order) as a
     LeRobot v3 dataset at `out`. Attempt k resets the env with seed `seed + k`; failures are
     skipped. Features: state, action, the oracle's per-step predicates, and the 96 x 96 camera
-    as video when `camera`. `env_kwargs` go to gym.make (e.g. `start_noise_xy`)."""
-    expert = CubePackingExpert(seed=seed)
+    as video when `camera`. `expert` holds CubePackingExpertConfig fields (e.g.
+    `execution_noise_xy`); `env_kwargs` go to gym.make (e.g. `start_noise_xy`)."""
+    expert = CubePackingExpert(seed=seed, config=CubePackingExpertConfig(**(expert or {})))
     return write_demos(
         out, env_id="PACTS/CubePacking-v0", name="cube_packing", task=TASK, episodes=episodes,
         seed=seed, camera=camera,
@@ -214,8 +245,9 @@ def record_cube_packing(out, episodes: int, seed: int, camera: bool, **env_kwarg
 
 
 def demonstration(env, expert: CubePackingExpert, *, seed: int) -> dict[str, np.ndarray] | None:
-    """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the action
-    taken from it), or None when it does not pack every cube within the time limit."""
+    """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
+    action from it; the env executes `expert.executed(action)`), or None when it does not pack
+    every cube within the time limit."""
     obs, info = env.reset(seed=seed)
     expert.reset(env)
     columns: dict[str, list] = {
@@ -235,7 +267,7 @@ def demonstration(env, expert: CubePackingExpert, *, seed: int) -> dict[str, np.
         columns["observation.oracle_predicates"].append(info["predicates"])
         if pixels:
             columns[CAMERA_KEY].append(obs["pixels"])
-        obs, _, _, truncated, info = env.step(action)
+        obs, _, _, truncated, info = env.step(expert.executed(action))
         if truncated:
             return None
     if not info["success"]:

@@ -192,19 +192,23 @@ class PushBarrierExpert:
         return before, after
 
 
-def record_push_barrier(out, episodes: int, seed: int, camera: bool, **env_kwargs) -> Path:
+def record_push_barrier(
+    out, episodes: int, seed: int, camera: bool, expert: dict | None = None, **env_kwargs
+) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
     fresh expert, with `seed + k` (so each episode replays from its seed alone); failed
     attempts are skipped. Features: state, action, the oracle's dense predicates
     (observation.predicates), the executing skill (skill_index, names = SKILLS) and, when
-    `camera`, the 96 x 96 camera as video. `env_kwargs` go to gym.make."""
+    `camera`, the 96 x 96 camera as video. `expert` holds PushBarrierExpertConfig fields;
+    `env_kwargs` go to gym.make."""
+    config = PushBarrierExpertConfig(**(expert or {}))
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     return write_demos(
         out, env_id="PACTS/PushBarrier-v0", name="push_barrier", task=TASK, episodes=episodes,
         seed=seed, camera=camera,
         features=lambda u: demo_features(u, "observation.predicates", camera, skill_index),
-        episode=lambda env, s: demonstration(env, PushBarrierExpert(seed=s), seed=s),
+        episode=lambda env, s: demonstration(env, PushBarrierExpert(seed=s, config=config), seed=s),
         env_kwargs=env_kwargs,
     )
 
