@@ -91,6 +91,8 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert "execution_noise_xy must be >= 0" in capsys.readouterr().err
     assert pacts([*argv, "--expert-arg", "gripper_colour=1"]) == 2
     assert "gripper_colour" in capsys.readouterr().err
+    assert pacts([*argv, "--recorder-arg", "close_barrier_late=0.5"]) == 2  # PushBarrier's only
+    assert "close_barrier_late" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
 
 

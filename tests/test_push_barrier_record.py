@@ -87,3 +87,24 @@ def test_recorder_refuses_bad_arguments(tmp_path):
         record_push_barrier(tmp_path / "taken", episodes=1, seed=0, camera=False)
     with pytest.raises(ValueError, match="episodes"):
         record_push_barrier(tmp_path / "new", episodes=0, seed=0, camera=False)
+    with pytest.raises(ValueError, match="close_barrier_late"):
+        record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
+                            close_barrier_late=1.5)
+
+
+def test_a_barrier_closed_late_shows_in_the_align_frames_and_the_expert_finishes(tmp_path):
+    root = record_push_barrier(tmp_path / "late", episodes=1, seed=SEED, camera=False,
+                               close_barrier_late=1.0)
+    episode = LeRobotDataset(root).episode(0)
+    open_flag = episode["observation.predicates"][:, 0]
+    state_flag = episode["observation.state"][:, -1]
+    np.testing.assert_array_equal(open_flag, state_flag)  # the state's flag is the oracle's
+    closed = np.flatnonzero(open_flag == 0)
+    pressed = closed[np.flatnonzero(np.diff(closed) > 1)[0]] + 1  # the first closed run ends
+    late = closed[closed > pressed]
+    assert len(late) > 20 and late[-1] == len(open_flag) - 1  # closed until the very end
+    # The expert went on aligning (it never went back to the button), both blocks through.
+    assert set(episode["skill_index"][late].ravel().tolist()) <= {SKILLS.index("align_t"),
+                                                                  SKILLS.index("align_l")}
+    assert episode["observation.predicates"][late][:, 1:3].all()
+    assert episode["observation.predicates"][-1, 3:].all()  # and both ended aligned

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import yaml
 
-# env name -> "module:function" taking (out, episodes, seed, camera, expert, **env_kwargs);
-# imported only when chosen.
+# env name -> "module:function" taking (out, episodes, seed, camera, *, expert, env_kwargs,
+# **recorder options); imported only when chosen.
 RECORDERS = {
     "cube_packing": "sim_bridge.experts.cube_packing:record_cube_packing",
     "push_barrier": "sim_bridge.experts.push_barrier:record_push_barrier",
@@ -31,7 +31,10 @@ def register(subparsers) -> None:
                         help="keyword argument of the env (a YAML value), e.g. start_noise_xy=0.03")
     parser.add_argument("--expert-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="field of the expert's config (a YAML value), e.g. "
-                        "execution_noise_xy=0.006 (cube_packing)")
+                        "execution_noise_xy=0.01 (cube_packing)")
+    parser.add_argument("--recorder-arg", action="append", default=[], metavar="KEY=VALUE",
+                        help="keyword argument of the recorder (a YAML value), e.g. "
+                        "close_barrier_late=0.5 (push_barrier)")
     parser.set_defaults(func=run)
 
 
@@ -45,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         env_kwargs = _keyword_args(args.env_arg, "--env-arg")
         expert_kwargs = _keyword_args(args.expert_arg, "--expert-arg")
+        recorder_kwargs = _keyword_args(args.recorder_arg, "--recorder-arg")
     except ValueError as exc:
         print(f"pacts record-demos: {exc}", file=sys.stderr)
         return 2
@@ -56,9 +60,10 @@ def run(args: argparse.Namespace) -> int:
         return 1
     try:
         root = recorder(
-            args.out, args.episodes, args.seed, args.camera, expert=expert_kwargs, **env_kwargs
+            args.out, args.episodes, args.seed, args.camera, expert=expert_kwargs,
+            env_kwargs=env_kwargs, **recorder_kwargs,
         )
-    except (TypeError, ValueError) as exc:  # a keyword the env or expert lacks, or a bad value
+    except (TypeError, ValueError) as exc:  # a keyword nothing takes, or a bad value
         print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {args.episodes} {args.env} episodes to {root}")

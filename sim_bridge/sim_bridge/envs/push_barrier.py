@@ -115,6 +115,10 @@ class PushBarrierEnv(gym.Env):
         info = self._info(coverage)
         return self._observation(), self.reward(coverage), info["success"], False, info
 
+    def observe(self):
+        """The observation and info of the current state, e.g. right after a perturbation."""
+        return self._observation(), self._info(self.coverages())
+
     def render(self) -> np.ndarray:
         return render_world(self.world, self.render_size)
 

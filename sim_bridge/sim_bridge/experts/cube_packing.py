@@ -228,7 +228,13 @@ class CubePackingExpert:
 
 
 def record_cube_packing(
-    out, episodes: int, seed: int, camera: bool, expert: dict | None = None, **env_kwargs
+    out,
+    episodes: int,
+    seed: int,
+    camera: bool,
+    *,
+    expert: dict | None = None,
+    env_kwargs: dict | None = None,
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (all four cubes, random order) as a
     LeRobot v3 dataset at `out`. Attempt k resets the env with seed `seed + k`; failures are

@@ -95,9 +95,6 @@ class PushBarrierExpert:
 
     def _choose_skill(self) -> str | None:
         world = self.env.world
-        if not world.barrier_open:
-            self.skill = "open_barrier"
-            return None
         thr = self.env.layout.success_coverage
         for b in self.order:
             coverage = world.coverage(b)
@@ -108,6 +105,10 @@ class PushBarrierExpert:
         pending = [b for b in self.order if not self._finished[b]]
         self.done = not pending  # a block knocked off its goal later makes it pending again
         if not pending:
+            return None
+        # A closed barrier only stops a block that still has to pass it.
+        if not world.barrier_open and not world.through(pending[0]):
+            self.skill = "open_barrier"
             return None
         self.skill = f"align_{pending[0]}"
         return pending[0]
@@ -193,32 +194,56 @@ class PushBarrierExpert:
 
 
 def record_push_barrier(
-    out, episodes: int, seed: int, camera: bool, expert: dict | None = None, **env_kwargs
+    out,
+    episodes: int,
+    seed: int,
+    camera: bool,
+    *,
+    expert: dict | None = None,
+    env_kwargs: dict | None = None,
+    close_barrier_late: float = 0.0,
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
     fresh expert, with `seed + k` (so each episode replays from its seed alone); failed
     attempts are skipped. Features: state, action, the oracle's dense predicates
     (observation.predicates), the executing skill (skill_index, names = SKILLS) and, when
-    `camera`, the 96 x 96 camera as video. `expert` holds PushBarrierExpertConfig fields;
-    `env_kwargs` go to gym.make."""
+    `camera`, the 96 x 96 camera as video. `expert` holds PushBarrierExpertConfig fields.
+    `close_barrier_late`: the fraction of episodes (drawn from each episode's seed) in which the
+    barrier is closed once both blocks are through, so that align segments also show a closed
+    barrier. `env_kwargs` go to gym.make."""
+    if not 0.0 <= close_barrier_late <= 1.0:
+        raise ValueError(f"close_barrier_late must lie in [0, 1], got {close_barrier_late}")
     config = PushBarrierExpertConfig(**(expert or {}))
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     return write_demos(
         out, env_id="PACTS/PushBarrier-v0", name="push_barrier", task=TASK, episodes=episodes,
         seed=seed, camera=camera,
         features=lambda u: demo_features(u, "observation.predicates", camera, skill_index),
-        episode=lambda env, s: demonstration(env, PushBarrierExpert(seed=s, config=config), seed=s),
+        episode=lambda env, s: demonstration(
+            env, PushBarrierExpert(seed=s, config=config), seed=s,
+            close_barrier_late=np.random.default_rng(s).random() < close_barrier_late,
+        ),
         env_kwargs=env_kwargs,
     )
 
 
-def demonstration(env, expert: PushBarrierExpert, *, seed: int, order: list[str] | None = None):
+def demonstration(
+    env,
+    expert: PushBarrierExpert,
+    *,
+    seed: int,
+    order: list[str] | None = None,
+    close_barrier_late: bool = False,
+):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
     the successful observation with the previous action repeated, so the final predicate
-    configuration (both blocks aligned) is in the data."""
+    configuration (both blocks aligned) is in the data. `close_barrier_late`: close the barrier
+    (the env's perturbation) as soon as both blocks and the agent are beyond it; the expert
+    goes on aligning, since only a block still to pass needs the barrier open."""
     obs, info = env.reset(seed=seed)
+    u = env.unwrapped
     expert.reset(env, order=order)
     pixels = isinstance(obs, dict)
     columns: dict[str, list] = {
@@ -245,4 +270,14 @@ def demonstration(env, expert: PushBarrierExpert, *, seed: int, order: list[str]
             break
         if truncated:
             return None
+        if close_barrier_late and _all_beyond_barrier(u) and u.perturb("close_barrier")[0]:
+            close_barrier_late = False
+            obs, info = u.observe()
     return {key: np.stack(values) for key, values in columns.items()}
+
+
+def _all_beyond_barrier(env) -> bool:
+    """Both blocks through, and the agent's disc clear of the barrier on the far side."""
+    world, lay = env.world, env.layout
+    agent_clear = world.agent_position[0] - lay.agent_radius > lay.barrier_x[1]
+    return agent_clear and all(world.through(b) for b in BLOCK_NAMES)
