@@ -104,3 +104,11 @@ def test_expert_rejects_bad_orders_and_configs():
         PushBarrierExpertConfig(finish_coverage=1.5)
     with pytest.raises(ValueError, match="finalists"):
         PushPlannerConfig(candidates=2, finalists=3)
+
+
+def test_a_push_whose_block_moves_before_the_agent_does_is_skipped_not_a_crash():
+    # Seed 2130 once raised IndexError: a scouted push touched a block that was still
+    # settling at zero reach, leaving an empty target list. Now that candidate is dropped.
+    env = gym.make("PACTS/PushBarrier-v0")
+    record = rollout(env, PushBarrierExpert(seed=2130), 2130)
+    assert record["success"]

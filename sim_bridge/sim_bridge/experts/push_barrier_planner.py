@@ -295,6 +295,8 @@ class PushPlanner:
             if best_reach is None:
                 continue  # never touched the block
             cut = targets_along([first, first + direction * best_reach], speed)
+            if not cut:
+                continue  # the block moved before the agent got going (e.g. it was settling)
             out.append(
                 _Candidate(
                     start=first,
