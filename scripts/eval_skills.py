@@ -11,6 +11,10 @@ With --chains N (cube packing), the skills instead run one after another from a 
 all four cubes in a seeded random order, each ending on its own beliefs, the arm going home
 after every attempt and a failed skill retried up to 3 times, as the planner does:
 composition offline, without ROS.
+
+With --perturb KIND --perturb-at STEP, the perturbation is applied STEP steps into every episode
+and the report says in how many it landed and in how many the skill's beliefs then followed the
+oracle on the atoms it flipped (2 steps in a row), e.g. --perturb close_barrier for align_t.
 """
 
 import argparse
@@ -71,14 +75,18 @@ def main() -> int:
     parser.add_argument("--max-steps", type=int, help="per episode (default: the env's)")
     parser.add_argument("--execute-steps", type=int, default=8)
     parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
+    parser.add_argument("--perturb", metavar="KIND", help="a perturbation of the env, mid-episode")
+    parser.add_argument("--perturb-at", type=int, default=40, help="steps into each episode")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env_id, skills_of, max_steps = ENVS[args.env]
     skills = skills_of()
     if args.chains:
-        if args.env != "cube_packing" or args.skills:
-            parser.error("--chains needs --env cube_packing and runs all four skills (no --skills)")
+        if args.env != "cube_packing" or args.skills or args.perturb:
+            parser.error("--chains needs --env cube_packing and runs all four skills "
+                         "(no --skills, no --perturb)")
         return eval_chains(args, env_id, skills, max_steps)
+    perturb = (args.perturb_at, args.perturb) if args.perturb else None
     unknown = sorted(set(args.skills or []) - set(skills))
     if unknown:
         parser.error(f"unknown skills {unknown}; {args.env} has {sorted(skills)}")
@@ -89,7 +97,7 @@ def main() -> int:
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))
         result = evaluate_skill(env_id, policy, effects, seeds, options,
                                 max_steps=args.max_steps or max_steps,
-                                execute_steps=args.execute_steps)
+                                execute_steps=args.execute_steps, perturb=perturb)
         print(json.dumps(result), flush=True)
         results.append(result)
     if args.json:

@@ -8,7 +8,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
-from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
+from pacts_core.evaluation.skill_eval import (
+    evaluate_skill,
+    perturbation_seen,
+    perturbation_summary,
+    run_skill_chain,
+    run_skill_episode,
+)
 from sim_bridge.experts.cube_packing import CubePackingExpert
 
 ENV_ID = "PACTS/PushBarrier-v0"
@@ -67,20 +73,23 @@ def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():
 
 
 class ScriptedPacker:
-    """The cube-packing expert for one cube, as a skill; its beliefs are the oracle now."""
+    """The cube-packing expert for one cube, as a skill; its beliefs are the oracle now, or
+    with `blind` the oracle at its first call, forever."""
 
     n_obs_steps = 1
 
-    def __init__(self, env, color: str, move: bool = True):
-        self.env, self.color, self.move = env.unwrapped, color, move
+    def __init__(self, env, color: str, move: bool = True, blind: bool = False):
+        self.env, self.color, self.move, self.blind = env.unwrapped, color, move, blind
         self.skill = f"pack_{color}"
         self.expert = CubePackingExpert(seed=0)
 
     def sample(self, history, seed=None):
         if seed % 100_003 == 0:  # run_skill_from starts counting steps at 0
             self.expert.reset(self.env, order=[self.color])
+            self.first = self.env.predicates()
         action = self.expert.act(history[-1]) if self.move else history[-1][:4]
-        return action[None].astype(np.float32), self.env.predicates()[None].astype(float)
+        beliefs = self.first if self.blind else self.env.predicates()
+        return action[None].astype(np.float32), beliefs[None].astype(float)
 
 
 def cube_effects(color: str) -> dict[str, bool]:
@@ -111,3 +120,26 @@ def test_a_chain_stops_at_a_skill_that_fails_every_retry():
     assert result["attempts"] == {"pack_red": 1, "pack_blue": 2}  # green never ran
     with pytest.raises(ValueError, match="home_path"):
         run_skill_chain(gym.make(ENV_ID), {}, {}, [], seed=0)
+
+
+def test_a_perturbation_mid_skill_is_reported_seen_by_beliefs_that_follow_it_only():
+    env = gym.make("PACTS/CubePacking-v0")
+
+    def run(blind: bool, kind: str = "unpack green"):
+        packer = ScriptedPacker(env, "red", blind=blind)
+        return [run_skill_episode(env, packer, cube_effects("red"), seed, {"packed": ["green"]},
+                                  max_steps=250, execute_steps=1, perturb=(10, kind))
+                for seed in (3, 4)]
+
+    seeing, blind = run(blind=False), run(blind=True)
+    green = env.unwrapped.predicate_names.index("(packed green)")
+    assert all(e.perturbed_at == 10 and e.perturbed_atoms == (green,) for e in seeing + blind)
+    # One action per chunk: the next chunk is sampled from the perturbed state, and beliefs
+    # that read the oracle agree from the first row after it (latency 0).
+    assert [perturbation_seen(e) for e in seeing] == [0, 0]
+    assert [perturbation_seen(e) for e in blind] == [None, None]
+    assert all(e.success for e in seeing)  # the skill went on and packed red
+    summary = perturbation_summary(seeing + blind, "unpack green")
+    assert (summary["perturbation_landed"], summary["perturbation_seen"]) == (4, 2)
+    refused = perturbation_summary(run(blind=False, kind="unpack blue"), "unpack blue")
+    assert refused["perturbation_landed"] == 0 and "blue" in refused["perturbation_refused"][0]

@@ -22,6 +22,12 @@ class SkillEpisode:
     """[N, J] next-step beliefs (row 0) at every executed step."""
     oracle: np.ndarray
     """[N, J] oracle predicates after that step."""
+    perturbed_at: int | None = None
+    """Rows before this index precede the perturbation; None when none landed."""
+    perturbed_atoms: tuple[int, ...] = ()
+    """Predicate indices the perturbation flipped."""
+    perturb_message: str = ""
+    """What the env answered to the perturbation."""
 
 
 def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bool]]:
@@ -43,9 +49,12 @@ def run_skill_episode(
     max_steps: int = 200,
     execute_steps: int = 8,
     hold: int = 2,
+    perturb: tuple[int, str] | None = None,
 ) -> SkillEpisode:
     obs, _ = env.reset(seed=seed, options=reset_options)
-    return run_skill_from(env, obs, policy, effects, seed, max_steps, execute_steps, hold)
+    return run_skill_from(
+        env, obs, policy, effects, seed, max_steps, execute_steps, hold, perturb=perturb
+    )
 
 
 def run_skill_from(
@@ -58,14 +67,18 @@ def run_skill_from(
     execute_steps: int = 8,
     hold: int = 2,
     stop_on_beliefs: bool = False,
+    perturb: tuple[int, str] | None = None,
 ) -> SkillEpisode:
     """Runs the skill from the env's current state (`obs`), without a reset. It ends when the
     oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
-    beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's."""
+    beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's.
+    `perturb` = (step, kind): after that many steps the env's perturbation `kind` is applied
+    (mid-chunk, as a disturbance would come) and the skill goes on from the changed state."""
     targets = effect_targets(env, effects)
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
     beliefs, oracle = [], []
     held = steps = 0
+    landed: dict = {}
     while steps < max_steps:
         actions, chunk_beliefs = policy.sample(np.stack(history), seed=seed * 100_003 + steps)
         for k in range(min(execute_steps, len(actions))):
@@ -75,14 +88,45 @@ def run_skill_from(
             # Row k of the chunk is the belief about the state after executing action k.
             beliefs.append(chunk_beliefs[k])
             oracle.append(info["predicates"])
+            if perturb is not None and steps == perturb[0]:
+                landed = _apply_perturbation(env, perturb[1], info["predicates"], len(oracle))
+                if "perturbed_at" in landed:
+                    obs, info = env.unwrapped.observe()
+                    history[-1] = obs
             seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
             held = held + 1 if effects_hold(seen, targets) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
-                return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle))
+                return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle), **landed)
             if steps >= max_steps:
                 break
-    return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle))
+    return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle), **landed)
+
+
+def _apply_perturbation(env: gym.Env, kind: str, before: np.ndarray, row: int) -> dict:
+    """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped, or {}."""
+    ok, message = env.unwrapped.perturb(kind)
+    if not ok:
+        return {"perturb_message": message}
+    flipped = np.flatnonzero(np.asarray(env.unwrapped.predicates()) != before)
+    return {"perturbed_at": row, "perturbed_atoms": tuple(int(i) for i in flipped),
+            "perturb_message": message}
+
+
+def perturbation_seen(episode: SkillEpisode, hold: int = 2) -> int | None:
+    """Steps from the perturbation until the skill's beliefs (>= 0.5) agree with the oracle on
+    every flipped atom for `hold` steps in a row (the latency), or None if they never do."""
+    if episode.perturbed_at is None or not episode.perturbed_atoms:
+        return None
+    atoms = list(episode.perturbed_atoms)
+    rows = slice(episode.perturbed_at, None)
+    agree = ((episode.beliefs[rows, atoms] >= 0.5) == episode.oracle[rows, atoms]).all(axis=1)
+    run = 0
+    for i, ok in enumerate(agree):
+        run = run + 1 if ok else 0
+        if run >= hold:
+            return i - hold + 1
+    return None
 
 
 def evaluate_skill(
@@ -107,7 +151,7 @@ def evaluate_skill(
     f1_mean, f1_se = mean_se([s.f1 for s in per_episode])
     pooled = predicate_scores(np.concatenate([e.beliefs for e in episodes]),
                               np.concatenate([e.oracle for e in episodes]).astype(bool))
-    return {
+    result = {
         "skill": policy.skill,
         "episodes": len(episodes),
         "success_rate": float(np.mean([e.success for e in episodes])),
@@ -117,6 +161,26 @@ def evaluate_skill(
         "belief_macro_f1_pooled": pooled.f1,
         "belief_accuracy": pooled.accuracy,
         "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
+    }
+    perturb = episode_kwargs.get("perturb")
+    if perturb is not None:
+        result.update(perturbation_summary(episodes, perturb[1]))
+    return result
+
+
+def perturbation_summary(episodes: list[SkillEpisode], kind: str) -> dict:
+    """How often the perturbation landed, how often the beliefs then followed the oracle on
+    the atoms it flipped, and after how many steps (median)."""
+    landed = [e for e in episodes if e.perturbed_at is not None and e.perturbed_atoms]
+    latency = [perturbation_seen(e) for e in landed]
+    seen = [x for x in latency if x is not None]
+    return {
+        "perturbation": kind,
+        "perturbation_landed": len(landed),
+        "perturbation_seen": len(seen),
+        "perturbation_latency_steps_median": float(np.median(seen)) if seen else None,
+        "perturbation_refused": sorted({e.perturb_message for e in episodes
+                                        if e.perturbed_at is None and e.perturb_message}),
     }
 
 

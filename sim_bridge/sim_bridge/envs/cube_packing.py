@@ -247,6 +247,10 @@ class CubePackingEnv(gym.Env):
             parts.append([np.sin(yaw), np.cos(yaw)])
         return np.concatenate(parts).astype(np.float32)
 
+    def observe(self):
+        """The observation and info of the current state, e.g. right after a perturbation."""
+        return self._observation(), self._info(self.predicates())
+
     def _observation(self):
         state = self._state()
         if self.obs_type == "state":
