@@ -26,6 +26,7 @@ SCENARIOS = {
         goal="(and (packed red) (packed yellow))",
         perturb="unpack red",
         perturb_when="(packed red)",
+        perturb_delay_s=0.0,
         perturbed_atom="(packed red)",
     ),
     "push_barrier": dict(
@@ -34,6 +35,9 @@ SCENARIOS = {
         goal="(aligned t)",
         perturb="close_barrier",
         perturb_when="(barrier_open)",
+        # open_barrier stops with the agent still on the button, which would reopen the gate
+        # at once: close it once align_t has led the agent away.
+        perturb_delay_s=3.0,
         perturbed_atom="(barrier_open)",
     ),
 }
@@ -136,11 +140,14 @@ def run_demo(
             f"{run.message}",
             flush=True,
         )
-        last_line, perturbed = "", perturb is None
+        last_line, perturbed, armed_at = "", perturb is None, None
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
             atom = scenario["perturb_when"]  # undo an effect the planner has taken as done
-            if not perturbed and client.oracle.get(atom) and client.symbolic.get(atom):
+            if armed_at is None and client.oracle.get(atom) and client.symbolic.get(atom):
+                armed_at = time.monotonic()
+            delay = scenario["perturb_delay_s"]
+            if not perturbed and armed_at is not None and time.monotonic() - armed_at >= delay:
                 ok, message = client.perturb(perturb)
                 print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
                 perturbed = ok
