@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Reproduces the shipped PushBarrier skills: demonstrations -> toolkit segmentation -> one
-# PACTS model per skill -> float16 export into models/push_barrier/.
+# The PushBarrier skills' recipe: demonstrations -> toolkit segmentation -> one PACTS model per
+# skill -> float16 export into models/push_barrier/. The shipped align skills were trained in
+# stages to this recipe (models/push_barrier/MODEL_CARD.md); this runs it in one go.
 #   bash scripts/train_push_skills.sh [work_dir] [align_steps] [open_steps]
 # The demonstrations close the barrier late in half the episodes (both blocks through), so the
 # align skills see a closed barrier and their beliefs can follow it (docs/push_barrier.md).
