@@ -13,8 +13,11 @@ after every attempt and a failed skill retried up to 3 times, as the planner doe
 composition offline, without ROS.
 
 With --perturb KIND --perturb-at STEP, the perturbation is applied STEP steps into every episode
-and the report says in how many it landed and in how many the skill's beliefs then followed the
-oracle on the atoms it flipped (2 steps in a row), e.g. --perturb close_barrier for align_t.
+and the report says in how many it landed, in how many the skill's beliefs still held the old
+values just before it, and in how many of those they then followed the oracle on the atoms it
+flipped (2 steps in a row), e.g. --perturb close_barrier for align_t. A STEP that is a multiple
+of --execute-steps lands on a chunk boundary (the next chunk sees it at once); others land
+mid-chunk, and the rest of that chunk's beliefs are stale.
 """
 
 import argparse
@@ -86,6 +89,8 @@ def main() -> int:
             parser.error("--chains needs --env cube_packing and runs all four skills "
                          "(no --skills, no --perturb)")
         return eval_chains(args, env_id, skills, max_steps)
+    if args.perturb and args.perturb_at < 1:
+        parser.error(f"--perturb-at must be >= 1 step, got {args.perturb_at}")
     perturb = (args.perturb_at, args.perturb) if args.perturb else None
     unknown = sorted(set(args.skills or []) - set(skills))
     if unknown:

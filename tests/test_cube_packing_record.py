@@ -93,6 +93,8 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert "gripper_colour" in capsys.readouterr().err
     assert pacts([*argv, "--recorder-arg", "close_barrier_late=0.5"]) == 2  # PushBarrier's only
     assert "close_barrier_late" in capsys.readouterr().err
+    assert pacts([*argv, "--expert-arg", "execution_noise_xy=["]) == 2
+    assert "not a YAML value" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
 
 
@@ -119,6 +121,7 @@ def test_expert_arguments_reach_the_expert(tmp_path):
     # open loop no longer reproduces the recorded states.
     env = gym.make("PACTS/CubePacking-v0")
     obs, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(episode["observation.state"][0], obs)  # seed 3, not a retry
     gap = 0.0
     for state, action in zip(episode["observation.state"], episode["action"], strict=True):
         gap = max(gap, float(np.abs(state - obs).max()))

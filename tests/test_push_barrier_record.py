@@ -87,6 +87,9 @@ def test_recorder_refuses_bad_arguments(tmp_path):
         record_push_barrier(tmp_path / "taken", episodes=1, seed=0, camera=False)
     with pytest.raises(ValueError, match="episodes"):
         record_push_barrier(tmp_path / "new", episodes=0, seed=0, camera=False)
+    with pytest.raises(ValueError, match="candidates"):  # a nested planner field is checked
+        record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
+                            expert={"planner": {"candidates": 0}})
     with pytest.raises(ValueError, match="close_barrier_late"):
         record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
                             close_barrier_late=1.5)

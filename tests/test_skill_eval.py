@@ -74,12 +74,14 @@ def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():
 
 class ScriptedPacker:
     """The cube-packing expert for one cube, as a skill; its beliefs are the oracle now, or
-    with `blind` the oracle at its first call, forever."""
+    with `blind` the oracle at its first call, forever, or with `silent` all false."""
 
     n_obs_steps = 1
 
-    def __init__(self, env, color: str, move: bool = True, blind: bool = False):
+    def __init__(self, env, color: str, move: bool = True, blind: bool = False,
+                 silent: bool = False):
         self.env, self.color, self.move, self.blind = env.unwrapped, color, move, blind
+        self.silent = silent
         self.skill = f"pack_{color}"
         self.expert = CubePackingExpert(seed=0)
 
@@ -89,6 +91,8 @@ class ScriptedPacker:
             self.first = self.env.predicates()
         action = self.expert.act(history[-1]) if self.move else history[-1][:4]
         beliefs = self.first if self.blind else self.env.predicates()
+        if self.silent:
+            beliefs = np.zeros_like(beliefs)
         return action[None].astype(np.float32), beliefs[None].astype(float)
 
 
@@ -125,8 +129,8 @@ def test_a_chain_stops_at_a_skill_that_fails_every_retry():
 def test_a_perturbation_mid_skill_is_reported_seen_by_beliefs_that_follow_it_only():
     env = gym.make("PACTS/CubePacking-v0")
 
-    def run(blind: bool, kind: str = "unpack green"):
-        packer = ScriptedPacker(env, "red", blind=blind)
+    def run(blind: bool, kind: str = "unpack green", silent: bool = False):
+        packer = ScriptedPacker(env, "red", blind=blind, silent=silent)
         return [run_skill_episode(env, packer, cube_effects("red"), seed, {"packed": ["green"]},
                                   max_steps=250, execute_steps=1, perturb=(10, kind))
                 for seed in (3, 4)]
@@ -140,6 +144,13 @@ def test_a_perturbation_mid_skill_is_reported_seen_by_beliefs_that_follow_it_onl
     assert [perturbation_seen(e) for e in blind] == [None, None]
     assert all(e.success for e in seeing)  # the skill went on and packed red
     summary = perturbation_summary(seeing + blind, "unpack green")
-    assert (summary["perturbation_landed"], summary["perturbation_seen"]) == (4, 2)
+    assert (summary["perturbation_landed"], summary["perturbation_followable"],
+            summary["perturbation_seen"]) == (4, 4, 2)
+    # Beliefs that said "green is not packed" all along agree after the unpacking, but they
+    # did not follow it: not counted as seen.
+    silent = run(blind=False, silent=True)
+    assert [perturbation_seen(e) for e in silent] == [None, None]
+    summary = perturbation_summary(silent, "unpack green")
+    assert (summary["perturbation_landed"], summary["perturbation_followable"]) == (2, 0)
     refused = perturbation_summary(run(blind=False, kind="unpack blue"), "unpack blue")
     assert refused["perturbation_landed"] == 0 and "blue" in refused["perturbation_refused"][0]

@@ -36,7 +36,7 @@ SCENARIOS = {
         perturb="close_barrier",
         perturb_when="(barrier_open)",
         # open_barrier stops with the agent still on the button, which would reopen the gate
-        # at once: close it once align_t has led the agent away.
+        # at once: close it 3 s later, when align_t has (so far always) led the agent away.
         perturb_delay_s=3.0,
         perturbed_atom="(barrier_open)",
     ),
@@ -140,17 +140,19 @@ def run_demo(
             f"{run.message}",
             flush=True,
         )
-        last_line, perturbed, armed_at = "", perturb is None, None
+        last_line, perturbed, armed_at, last_refusal = "", perturb is None, None, ""
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
             atom = scenario["perturb_when"]  # undo an effect the planner has taken as done
             if armed_at is None and client.oracle.get(atom) and client.symbolic.get(atom):
                 armed_at = time.monotonic()
             delay = scenario["perturb_delay_s"]
-            if not perturbed and armed_at is not None and time.monotonic() - armed_at >= delay:
+            holds = client.oracle.get(atom)  # still worth undoing when the delay is over
+            if not perturbed and armed_at and holds and time.monotonic() - armed_at >= delay:
                 ok, message = client.perturb(perturb)
-                print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
-                perturbed = ok
+                if ok or message != last_refusal:  # a refusal is retried, but printed once
+                    print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
+                perturbed, last_refusal = ok, message
             line = progress_line(client, run)
             if line.split("]", 1)[1] != last_line:
                 print(line, flush=True)

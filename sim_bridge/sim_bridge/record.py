@@ -66,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
     except (TypeError, ValueError) as exc:  # a keyword nothing takes, or a bad value
         print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:  # the expert failed too often (the episodes kept are on disk)
+        print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
+        return 1
     print(f"wrote {args.episodes} {args.env} episodes to {root}")
     return 0
 
@@ -77,5 +80,8 @@ def _keyword_args(items: list[str], flag: str) -> dict:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"{flag} must be KEY=VALUE, got {item!r}")
-        kwargs[key] = yaml.safe_load(value)
+        try:
+            kwargs[key] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise ValueError(f"{flag} {item!r}: not a YAML value ({exc})") from None
     return kwargs

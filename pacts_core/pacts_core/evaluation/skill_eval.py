@@ -104,7 +104,8 @@ def run_skill_from(
 
 
 def _apply_perturbation(env: gym.Env, kind: str, before: np.ndarray, row: int) -> dict:
-    """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped, or {}."""
+    """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped, or only
+    the env's answer when it refused."""
     ok, message = env.unwrapped.perturb(kind)
     if not ok:
         return {"perturb_message": message}
@@ -115,8 +116,9 @@ def _apply_perturbation(env: gym.Env, kind: str, before: np.ndarray, row: int) -
 
 def perturbation_seen(episode: SkillEpisode, hold: int = 2) -> int | None:
     """Steps from the perturbation until the skill's beliefs (>= 0.5) agree with the oracle on
-    every flipped atom for `hold` steps in a row (the latency), or None if they never do."""
-    if episode.perturbed_at is None or not episode.perturbed_atoms:
+    every flipped atom for `hold` steps in a row (the latency), or None if they never do or
+    already held the new values just before it (then they did not follow a change)."""
+    if not perturbation_followable(episode):
         return None
     atoms = list(episode.perturbed_atoms)
     rows = slice(episode.perturbed_at, None)
@@ -168,19 +170,33 @@ def evaluate_skill(
     return result
 
 
+def perturbation_followable(episode: SkillEpisode) -> bool:
+    """The perturbation landed, flipped atoms, and the beliefs held their old values just
+    before it: only then can following it be told from having believed it all along."""
+    if episode.perturbed_at is None or not episode.perturbed_atoms or episode.perturbed_at < 1:
+        return False
+    atoms = list(episode.perturbed_atoms)
+    before = episode.perturbed_at - 1
+    return bool(((episode.beliefs[before, atoms] >= 0.5) == episode.oracle[before, atoms]).all())
+
+
 def perturbation_summary(episodes: list[SkillEpisode], kind: str) -> dict:
-    """How often the perturbation landed, how often the beliefs then followed the oracle on
-    the atoms it flipped, and after how many steps (median)."""
+    """How often the perturbation landed (flipping some atom), how often the beliefs, right
+    before it, still held the old values, how often they then followed the oracle on the
+    flipped atoms, and after how many steps (median)."""
     landed = [e for e in episodes if e.perturbed_at is not None and e.perturbed_atoms]
-    latency = [perturbation_seen(e) for e in landed]
+    followable = [e for e in landed if perturbation_followable(e)]
+    latency = [perturbation_seen(e) for e in followable]
     seen = [x for x in latency if x is not None]
     return {
         "perturbation": kind,
         "perturbation_landed": len(landed),
+        "perturbation_followable": len(followable),
         "perturbation_seen": len(seen),
         "perturbation_latency_steps_median": float(np.median(seen)) if seen else None,
         "perturbation_refused": sorted({e.perturb_message for e in episodes
                                         if e.perturbed_at is None and e.perturb_message}),
+        "perturbation_not_reached": sum(not e.perturb_message for e in episodes),
     }
 
 

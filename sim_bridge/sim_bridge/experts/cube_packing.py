@@ -73,6 +73,7 @@ class CubePackingExpert:
         self.skill: str | None = None
         self.done = True
         self._script: Iterator[np.ndarray] | None = None
+        self._offset = np.zeros(2)
 
     def reset(self, env, order: list[str] | None = None) -> None:
         """Plan to pack `order` (default: the unpacked cubes in random order) in `env`."""
