@@ -154,3 +154,29 @@ def test_a_perturbation_mid_skill_is_reported_seen_by_beliefs_that_follow_it_onl
     assert (summary["perturbation_landed"], summary["perturbation_followable"]) == (2, 0)
     refused = perturbation_summary(run(blind=False, kind="unpack blue"), "unpack blue")
     assert refused["perturbation_landed"] == 0 and "blue" in refused["perturbation_refused"][0]
+
+
+class BarrierReader:
+    """Stands still; its belief in (barrier_open) is the barrier flag of its latest observation
+    (the state's last entry), the same for every row of its chunk."""
+
+    skill, n_obs_steps, horizon = "align_t", 2, 8
+
+    def sample(self, history, seed=None):
+        actions = np.repeat(history[-1][None, :2], self.horizon, 0)
+        beliefs = np.zeros((self.horizon, 5))
+        beliefs[:, 0] = history[-1][-1]
+        return actions, beliefs
+
+
+@pytest.mark.parametrize("at, latency", [(6, 2), (8, 0)])
+def test_perturbation_latency_counts_the_stale_rows_of_the_chunk_it_lands_in(at, latency):
+    # Chunks of 4 executed actions start at steps 0, 4, 8, ... A closing after step 6 leaves
+    # rows 7 and 8 from the chunk sampled at step 4; one after step 8 is in the observation
+    # the next chunk is sampled from, so it is seen at once.
+    env = gym.make(ENV_ID)
+    episode = run_skill_episode(env, BarrierReader(), {"(aligned t)": True}, 0,
+                                {"barrier_open": True}, max_steps=20, execute_steps=4,
+                                perturb=(at, "close_barrier"))
+    assert episode.perturbed_at == at and episode.perturbed_atoms == (0,)
+    assert perturbation_seen(episode) == latency
