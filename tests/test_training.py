@@ -101,9 +101,12 @@ def test_pacts_train_cli_on_a_lerobot_dataset_then_resume(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     cmd = [sys.executable, "-m", "pacts_core.cli", "train", "--config", str(config)]
     subprocess.run(cmd, check=True, env=env, capture_output=True)
-    subprocess.run(
-        cmd + ["--set", "train.steps=9", "--resume"], check=True, env=env, capture_output=True
+    resumed = subprocess.run(
+        cmd + ["--set", "train.steps=9", "--resume"], check=True, env=env, capture_output=True,
+        text=True,
     )
+    assert "train.steps 6 -> 9" in resumed.stderr  # the schedule change is announced
+    assert "normalisers are refit" not in resumed.stderr  # the same data: no warning
     saved = json.loads((tmp_path / "run" / "last" / "config.json").read_text())
     assert saved["step"] == 9 and saved["skill"] == "reach"
     assert saved["policy"]["backbone"]["kind"] == "transformer"
@@ -166,3 +169,13 @@ def test_ddp_on_two_gloo_processes_keeps_replicas_identical(tmp_path):
     rank1 = torch.load(tmp_path / "rank1.pt", weights_only=True)
     assert torch.equal(rank0, rank1)  # gradients were all-reduced every step
     assert (tmp_path / "last" / "model.safetensors").is_file()  # rank 0 wrote the checkpoint
+
+
+def test_resume_names_a_changed_dataset():
+    from pacts_core.training.config import TrainConfig
+    from pacts_core.training.trainer import resume_differences
+
+    saved = {"train": {"steps": 100}, "dataset": "demos/a"}
+    assert resume_differences(saved, {"dataset": "demos/a"}, TrainConfig(steps=100)) == []
+    (warning,) = resume_differences(saved, {"dataset": "demos/b"}, TrainConfig(steps=100))
+    assert "demos/a -> demos/b" in warning and "normalisers are refit" in warning

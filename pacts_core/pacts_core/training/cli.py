@@ -1,6 +1,7 @@
 """`pacts train --config run.yaml [--set train.steps=500 ...] [--resume]` and `pacts export`."""
 
 import argparse
+import sys
 from pathlib import Path
 
 import yaml
@@ -44,7 +45,8 @@ def run_train(args: argparse.Namespace) -> int:
 
     trainer = trainer_from_run(run)
     if args.resume:
-        trainer.resume(Path(run.output) / "last")
+        for warning in trainer.resume(Path(run.output) / "last"):
+            print(f"pacts train --resume: {warning}", file=sys.stderr)
     trainer.fit()
     print(f"checkpoint: {Path(run.output) / 'last'}")
     return 0

@@ -144,8 +144,11 @@ class Trainer:
             write_checkpoint(self.output / "checkpoints" / f"step_{self.step:07d}", **kwargs)
         return last
 
-    def resume(self, path: str | Path) -> None:
+    def resume(self, path: str | Path) -> list[str]:
+        """Loads model, EMA, optimiser, schedule and RNG from `path`; returns a warning for each
+        way this run differs from the one that wrote it (the caller decides how to show them)."""
         data = read_checkpoint(path, with_training=True)
+        warnings = resume_differences(data["config"], self.metadata, self.train_config)
         tensors, meta = data["training"]["tensors"], data["training"]["json"]
         self.policy.load_state_dict(
             {k[6:]: v for k, v in tensors.items() if k.startswith("model.")}
@@ -155,6 +158,7 @@ class Trainer:
         self.scheduler.load_state_dict(meta["scheduler"])
         self.step = int(meta["step"])
         torch.set_rng_state(tensors["rng.torch"])
+        return warnings
 
     def train_step(self) -> dict[str, float]:
         cfg = self.train_config
@@ -202,3 +206,20 @@ class Trainer:
                 for row in history:
                     f.write(json.dumps(row) + "\n")
         return history
+
+
+def resume_differences(saved: dict, metadata: dict, train_config: TrainConfig) -> list[str]:
+    """What a resumed run changes against the checkpoint's: the schedule's length or the data."""
+    warnings = []
+    saved_steps = saved.get("train", {}).get("steps")
+    if saved_steps is not None and saved_steps != train_config.steps:
+        warnings.append(
+            f"train.steps {saved_steps} -> {train_config.steps}: the cosine schedule is rebuilt "
+            f"for the new length, so the learning rate jumps to its value there"
+        )
+    if saved.get("dataset") not in (None, metadata.get("dataset")):
+        warnings.append(
+            f"dataset {saved['dataset']} -> {metadata.get('dataset')}: the normalisers are "
+            f"refit to the new data, so the weights see rescaled inputs"
+        )
+    return warnings
