@@ -141,13 +141,12 @@ def run_demo(
             flush=True,
         )
         last_line, perturbed, armed_at, last_refusal = "", perturb is None, None, ""
+        atom, delay = scenario["perturb_when"], scenario["perturb_delay_s"]
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-            atom = scenario["perturb_when"]  # undo an effect the planner has taken as done
-            if armed_at is None and client.oracle.get(atom) and client.symbolic.get(atom):
+            holds = client.oracle.get(atom)  # undo an effect the planner has taken as done
+            if armed_at is None and holds and client.symbolic.get(atom):
                 armed_at = time.monotonic()
-            delay = scenario["perturb_delay_s"]
-            holds = client.oracle.get(atom)  # still worth undoing when the delay is over
             if not perturbed and armed_at and holds and time.monotonic() - armed_at >= delay:
                 ok, message = client.perturb(perturb)
                 if ok or message != last_refusal:  # a refusal is retried, but printed once

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import yaml
+from pacts_core.training.cli import apply_overrides
 
 # env name -> "module:function" taking (out, episodes, seed, camera, *, expert, env_kwargs,
 # **recorder options); imported only when chosen.
@@ -66,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     except (TypeError, ValueError) as exc:  # a keyword nothing takes, or a bad value
         print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
         return 2
-    except RuntimeError as exc:  # the expert failed too often (the episodes kept are on disk)
+    except RuntimeError as exc:  # the expert failed too often; nothing is written
         print(f"pacts record-demos: {args.env}: {exc}", file=sys.stderr)
         return 1
     print(f"wrote {args.episodes} {args.env} episodes to {root}")
@@ -74,14 +75,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _keyword_args(items: list[str], flag: str) -> dict:
-    """["key=value", ...] -> {key: YAML value}; a malformed item raises ValueError naming it."""
-    kwargs = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{flag} must be KEY=VALUE, got {item!r}")
-        try:
-            kwargs[key] = yaml.safe_load(value)
-        except yaml.YAMLError as exc:
-            raise ValueError(f"{flag} {item!r}: not a YAML value ({exc})") from None
-    return kwargs
+    """["key=value", ...] -> {key: YAML value}, dotted keys nesting (`pacts train --set`'s
+    parser); a malformed item raises ValueError naming the flag."""
+    try:
+        return apply_overrides({}, items)
+    except ValueError as exc:
+        raise ValueError(f"{flag} must be KEY=VALUE: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{flag}: not a YAML value ({exc})") from None

@@ -73,7 +73,7 @@ def run_skill_from(
     oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
     beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's.
     `perturb` = (step, kind): after that many steps the env's perturbation `kind` is applied
-    (mid-chunk, as a disturbance would come) and the skill goes on from the changed state."""
+    (wherever that falls in the executed chunk) and the skill goes on from the changed state."""
     targets = effect_targets(env, effects)
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
     beliefs, oracle = [], []
@@ -120,15 +120,18 @@ def perturbation_seen(episode: SkillEpisode, hold: int = 2) -> int | None:
     already held the new values just before it (then they did not follow a change)."""
     if not perturbation_followable(episode):
         return None
-    atoms = list(episode.perturbed_atoms)
-    rows = slice(episode.perturbed_at, None)
-    agree = ((episode.beliefs[rows, atoms] >= 0.5) == episode.oracle[rows, atoms]).all(axis=1)
     run = 0
-    for i, ok in enumerate(agree):
+    for i, ok in enumerate(_agreement(episode)[episode.perturbed_at:]):
         run = run + 1 if ok else 0
         if run >= hold:
             return i - hold + 1
     return None
+
+
+def _agreement(episode: SkillEpisode) -> np.ndarray:
+    """[N] whether the beliefs (>= 0.5) match the oracle on every atom the perturbation flipped."""
+    atoms = list(episode.perturbed_atoms)
+    return ((episode.beliefs[:, atoms] >= 0.5) == episode.oracle[:, atoms]).all(axis=1)
 
 
 def evaluate_skill(
@@ -175,9 +178,7 @@ def perturbation_followable(episode: SkillEpisode) -> bool:
     before it: only then can following it be told from having believed it all along."""
     if episode.perturbed_at is None or not episode.perturbed_atoms or episode.perturbed_at < 1:
         return False
-    atoms = list(episode.perturbed_atoms)
-    before = episode.perturbed_at - 1
-    return bool(((episode.beliefs[before, atoms] >= 0.5) == episode.oracle[before, atoms]).all())
+    return bool(_agreement(episode)[episode.perturbed_at - 1])
 
 
 def perturbation_summary(episodes: list[SkillEpisode], kind: str) -> dict:
@@ -196,7 +197,8 @@ def perturbation_summary(episodes: list[SkillEpisode], kind: str) -> dict:
         "perturbation_latency_steps_median": float(np.median(seen)) if seen else None,
         "perturbation_refused": sorted({e.perturb_message for e in episodes
                                         if e.perturbed_at is None and e.perturb_message}),
-        "perturbation_not_reached": sum(not e.perturb_message for e in episodes),
+        "perturbation_not_reached": sum(e.perturbed_at is None and not e.perturb_message
+                                        for e in episodes),
     }
 
 

@@ -215,7 +215,7 @@ def record_push_barrier(
     if not 0.0 <= close_barrier_late <= 1.0:
         raise ValueError(f"close_barrier_late must lie in [0, 1], got {close_barrier_late}")
     expert = dict(expert or {})
-    if isinstance(expert.get("planner"), dict):  # e.g. --expert-arg 'planner={candidates: 8}'
+    if isinstance(expert.get("planner"), dict):  # e.g. --expert-arg planner.candidates=8
         expert["planner"] = PushPlannerConfig(**expert["planner"])
     config = PushBarrierExpertConfig(**expert)
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
