@@ -121,6 +121,10 @@ def test_bad_orders_and_configs_are_rejected(env):
         CubePackingExpertConfig(execution_noise_xy=-0.01)
     with pytest.raises(ValueError, match="execution_noise_corr"):
         CubePackingExpertConfig(execution_noise_corr=1.0)
+    with pytest.raises(ValueError, match="execution_drop_prob"):
+        CubePackingExpertConfig(execution_drop_prob=1.5)
+    with pytest.raises(ValueError, match="execution_drop_steps"):
+        CubePackingExpertConfig(execution_drop_steps=0)
 
 
 def test_execution_noise_moves_the_executed_target_and_keeps_the_command_smooth():
@@ -146,3 +150,52 @@ def test_execution_noise_moves_the_executed_target_and_keeps_the_command_smooth(
     env.close()
     # Without noise the executed action is the command itself.
     assert CubePackingExpert(seed=0).executed(command) is command
+
+
+def test_execution_drop_loses_the_cube_mid_carry_and_the_expert_picks_it_up_again():
+    env = gym.make("PACTS/CubePacking-v0")
+    config = CubePackingExpertConfig(execution_drop_prob=1.0)  # every carry drops its cube
+    expert = CubePackingExpert(config=config, seed=0)
+    obs, info = env.reset(seed=0)
+    expert.reset(env)
+    first = expert.order[0]
+    j = env.unwrapped.colors.index(first)
+    n = len(env.unwrapped.colors)
+    opened, held, packed = [], [info["predicates"][j]], [info["predicates"][n + j]]
+    for _ in range(200):
+        command = expert.act(obs)
+        executed = expert.executed(command)
+        np.testing.assert_array_equal(executed[:3], command[:3])  # only the gripper is disturbed
+        opened.append(executed[3] != command[3])
+        obs, _, _, _, info = env.step(executed)
+        held.append(info["predicates"][j])
+        packed.append(info["predicates"][n + j])
+    env.close()
+    opened, held, packed = np.array(opened), np.array(held), np.array(packed)
+    starts = np.flatnonzero(np.diff(opened.astype(int)) == 1) + 1
+    assert len(starts) >= 2, "expected a drop on each of at least two carries"
+    assert np.all([opened[s : s + 4].all() and not opened[s + 4] for s in starts])
+    # The first cube is held, lost during the first drop, then grasped again: the expert aborts
+    # the placement and re-picks instead of carrying an empty gripper to the slot.
+    lost = np.flatnonzero(held[:-1] & ~held[1:])
+    assert len(lost) >= 2 and held[lost[0] + 1 :].any(), lost
+    assert not packed[: lost[0] + 10].any(), "the first drop must leave the cube outside"
+    assert expert.skill == f"pack_{first}"
+
+
+def test_execution_noise_leaves_the_cube_orders_unchanged():
+    env = gym.make("PACTS/CubePacking-v0")
+    orders = []
+    for config in (CubePackingExpertConfig(), CubePackingExpertConfig(execution_drop_prob=0.5,
+                                                                      execution_noise_xy=0.01)):
+        expert = CubePackingExpert(config=config, seed=3)
+        run = []
+        for seed in range(3):
+            obs, _ = env.reset(seed=seed)
+            expert.reset(env)
+            run.append(list(expert.order))
+            for _ in range(60):  # some noise draws between the resets
+                obs, *_ = env.step(expert.executed(expert.act(obs)))
+        orders.append(run)
+    env.close()
+    assert orders[0] == orders[1]

@@ -33,6 +33,9 @@ class CubePackingExpertConfig:
     max_attempts: int = 3  # grasp or placement retries per cube
     execution_noise_xy: float = 0.0  # m: std of a smooth offset added to the executed xy target
     execution_noise_corr: float = 0.9  # per-step correlation of that offset (AR(1) process)
+    execution_drop_prob: float = 0.0  # chance per carry that the executed gripper opens mid-way
+    execution_drop_steps: int = 4  # steps the executed gripper stays open in such a drop
+    execution_drop_latest: int = 8  # a drop starts 1 to this many steps into the carry
 
     def __post_init__(self):
         positive = {
@@ -58,6 +61,12 @@ class CubePackingExpertConfig:
             raise ValueError("settle_steps and move_timeout_steps must be >= 0")
         if self.execution_noise_xy < 0:
             raise ValueError(f"execution_noise_xy must be >= 0, got {self.execution_noise_xy}")
+        if not 0.0 <= self.execution_drop_prob <= 1.0:
+            raise ValueError(
+                f"execution_drop_prob must lie in [0, 1], got {self.execution_drop_prob}"
+            )
+        if self.execution_drop_steps < 1 or self.execution_drop_latest < 1:
+            raise ValueError("execution_drop_steps and execution_drop_latest must be >= 1")
         if not 0.0 <= self.execution_noise_corr < 1.0:
             raise ValueError(
                 f"execution_noise_corr must lie in [0, 1), got {self.execution_noise_corr}"
@@ -70,10 +79,14 @@ class CubePackingExpert:
     def __init__(self, *, config: CubePackingExpertConfig | None = None, seed: int | None = None):
         self.config = config or CubePackingExpertConfig()
         self.rng = np.random.default_rng(seed)
+        # Its own stream, so turning execution noise on leaves the cube orders of `rng` as they were.
+        self.noise_rng = np.random.default_rng(None if seed is None else [seed, 1])
         self.skill: str | None = None
         self.done = True
         self._script: Iterator[np.ndarray] | None = None
         self._offset = np.zeros(2)
+        self._steps = 0
+        self._drop = range(0)
 
     def reset(self, env, order: list[str] | None = None) -> None:
         """Plan to pack `order` (default: the unpacked cubes in random order) in `env`."""
@@ -96,6 +109,8 @@ class CubePackingExpert:
         self._command = 0.0
         self._speed = 0.0
         self._offset = np.zeros(2)
+        self._steps = 0
+        self._drop = range(0)
         self.skill = f"pack_{self.order[0]}" if self.order else None
         self.done = not self.order
         self._script = self._run()
@@ -115,20 +130,27 @@ class CubePackingExpert:
         return self._action()
 
     def executed(self, action: np.ndarray) -> np.ndarray:
-        """The action to execute: `action` with the current execution-noise offset on its xy.
+        """The action to execute: `action` with the current execution noise on it.
 
         DART-style: the demonstration records `action` (the expert's command) but the robot
-        follows the disturbed one, so the data also covers states a little off the expert's path,
-        labelled with the command that corrects them (off-centre grasps, cubes packed off-slot).
+        follows the disturbed one, so the data also covers states off the expert's path,
+        labelled with the command that corrects them: an xy offset gives off-centre grasps and
+        cubes packed off-slot; a drop (the gripper opened mid-carry) gives a cube lying where
+        no clean demonstration leaves one, which the expert then picks up again.
         """
         cfg = self.config
-        if cfg.execution_noise_xy == 0.0:
+        self._steps += 1
+        dropping = self._steps in self._drop
+        if cfg.execution_noise_xy == 0.0 and not dropping:
             return action
-        rho = cfg.execution_noise_corr
-        innovation = self.rng.normal(0.0, cfg.execution_noise_xy * np.sqrt(1 - rho**2), size=2)
-        self._offset = rho * self._offset + innovation
         out = np.array(action, dtype=np.float32)
-        out[:2] += self._offset
+        if cfg.execution_noise_xy > 0.0:
+            rho = cfg.execution_noise_corr
+            scale = cfg.execution_noise_xy * np.sqrt(1 - rho**2)
+            self._offset = rho * self._offset + self.noise_rng.normal(0.0, scale, size=2)
+            out[:2] += self._offset
+        if dropping:
+            out[3] = 0.0
         return out
 
     # ---- reading the state ---------------------------------------------------------------
@@ -136,6 +158,9 @@ class CubePackingExpert:
     def _gripper(self) -> np.ndarray:
         i = self._index["gripper_x"]
         return self._state[i : i + 3]
+
+    def _holding(self, color: str) -> bool:
+        return bool(self.env.predicates()[self.env.colors.index(color)])
 
     def _cube(self, color: str) -> np.ndarray:
         i = self._index[f"{color}_x"]
@@ -176,7 +201,16 @@ class CubePackingExpert:
         # Aim the cube, not the gripper, at the slot: the grasp may sit a little off centre.
         offset = self._cube(color)[:2] - self._gripper()[:2]
         goal_xy = np.asarray(scene.SLOT_XY[color]) - offset
-        yield from self._move(lambda: np.array([*goal_xy, cfg.carry_z]))
+        if self.noise_rng.random() < cfg.execution_drop_prob:
+            start = self._steps + 1 + int(self.noise_rng.integers(cfg.execution_drop_latest))
+            self._drop = range(start, start + cfg.execution_drop_steps)
+        # A cube lost on the way ends the placement; the caller picks it up again.
+        yield from self._move(lambda: np.array([*goal_xy, cfg.carry_z]),
+                              until=lambda: not self._holding(color))
+        if self._steps < self._drop.start:  # the carry ended first: no drop this time
+            self._drop = range(0)
+        if not self._holding(color):
+            return
         yield from self._move(lambda: np.array([*goal_xy, cfg.place_z]))
         yield from self._ramp_command(cfg.release_command)
         yield from self._move(lambda: np.array([*goal_xy, cfg.hover_z]))
@@ -184,13 +218,16 @@ class CubePackingExpert:
     def _with_z(self, point: np.ndarray, z: float) -> np.ndarray:
         return np.array([point[0], point[1], z])
 
-    def _move(self, waypoint: Callable[[], np.ndarray]) -> Iterator[np.ndarray]:
-        """Drive the commanded position to `waypoint()` (re-read each step) with a speed profile."""
+    def _move(
+        self, waypoint: Callable[[], np.ndarray], until: Callable[[], bool] | None = None
+    ) -> Iterator[np.ndarray]:
+        """Drive the commanded position to `waypoint()` (re-read each step) with a speed profile,
+        or until `until()` turns true."""
         cfg = self.config
         dt = 1.0 / self.env.control_hz
         self._speed = 0.0
         waited = 0
-        while True:
+        while until is None or not until():
             goal = waypoint()
             delta = goal - self._target
             dist = float(np.linalg.norm(delta))
