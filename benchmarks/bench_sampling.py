@@ -1,7 +1,10 @@
 """Joint-sample latency at batch 1 on 2 threads, and training throughput, against the
 Diffusion Policy default (UNet [256, 512, 1024], DDPM 100 steps) measured in the same run.
 
-    .venv/bin/python benchmarks/bench_sampling.py [--repeats 30] [--json out.json]
+    .venv/bin/python benchmarks/bench_sampling.py [--repeats 30] [--steps 8 16] [--json out.json]
+
+--steps: the sampler step counts to time (the cube-packing skills ship with 16, PushBarrier's
+with 8). Training throughput does not depend on them and is measured once per backbone.
 """
 
 import argparse
@@ -77,11 +80,12 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--steps", type=int, nargs="+",
+                        default=[PactsConfig().objective.num_inference_steps, 16])
     parser.add_argument("--json")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     deploy = {"unet": UnetConfig(), "transformer": TransformerConfig()}
-    steps = PactsConfig().objective.num_inference_steps
     rows = []
     baseline_policy, baseline_config = skill_policy(
         UnetConfig(down_dims=(256, 512, 1024), diffusion_step_embed_dim=256),
@@ -97,20 +101,23 @@ def main():
         )
     )
     for name, backbone in deploy.items():
-        for objective in (
-            DDPMConfig(num_inference_steps=steps),
-            CFMConfig(num_inference_steps=steps),
-        ):
-            for compile_mode in (None, "trace"):
-                policy, config = skill_policy(backbone, objective, compile_mode)
-                label = f"PACTS {name}, {objective.kind} {steps} steps ({compile_mode or 'eager'})"
-                rows.append(
-                    (
-                        label,
-                        latency_ms(policy, args.repeats),
-                        train_throughput(config) if compile_mode is None else float("nan"),
+        for steps in args.steps:
+            for objective in (
+                DDPMConfig(num_inference_steps=steps),
+                CFMConfig(num_inference_steps=steps),
+            ):
+                for compile_mode in (None, "trace"):
+                    policy, config = skill_policy(backbone, objective, compile_mode)
+                    mode = compile_mode or "eager"
+                    label = f"PACTS {name}, {objective.kind} {steps} steps ({mode})"
+                    first = compile_mode is None and steps == args.steps[0]
+                    rows.append(
+                        (
+                            label,
+                            latency_ms(policy, args.repeats),
+                            train_throughput(config) if first else float("nan"),
+                        )
                     )
-                )
     print(f"{'config':<70} {'median ms':>10} {'speed-up':>9} {'train samples/s':>16}")
     for label, ms, throughput in rows:
         print(f"{label:<70} {ms:>10.1f} {baseline / ms:>8.0f}x {throughput:>16.0f}")

@@ -6,7 +6,7 @@ policy:
   horizon: 16
   observation: {n_obs_steps: 2, state_hidden_dims: [256], state_feature_dim: 64}
   backbone: {kind: unet, down_dims: [32, 64, 128], kernel_size: 5, n_groups: 8}
-  objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 8, sampler: ddim}
+  objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 16, sampler: ddim}
 train:
   steps: 10000  # the shipped skills (models/cube_packing/MODEL_CARD.md)
   batch_size: 128

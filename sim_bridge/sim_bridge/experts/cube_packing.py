@@ -79,7 +79,7 @@ class CubePackingExpert:
     def __init__(self, *, config: CubePackingExpertConfig | None = None, seed: int | None = None):
         self.config = config or CubePackingExpertConfig()
         self.rng = np.random.default_rng(seed)
-        # Its own stream, so turning execution noise on leaves the cube orders of `rng` as they were.
+        # Its own stream, so execution noise leaves the cube orders drawn from `rng` as they were.
         self.noise_rng = np.random.default_rng(None if seed is None else [seed, 1])
         self.skill: str | None = None
         self.done = True
