@@ -4,7 +4,8 @@ Diffusion Policy default (UNet [256, 512, 1024], DDPM 100 steps) measured in the
     .venv/bin/python benchmarks/bench_sampling.py [--repeats 30] [--steps 8 16] [--json out.json]
 
 --steps: the sampler step counts to time (the cube-packing skills ship with 16, PushBarrier's
-with 8). Training throughput does not depend on them and is measured once per backbone.
+with 8). Training throughput does not depend on them and is measured once per backbone and
+objective.
 """
 
 import argparse
@@ -85,6 +86,7 @@ def main():
     parser.add_argument("--json")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    args.steps = list(dict.fromkeys(args.steps))  # each step count once
     deploy = {"unet": UnetConfig(), "transformer": TransformerConfig()}
     rows = []
     baseline_policy, baseline_config = skill_policy(

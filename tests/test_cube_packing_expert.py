@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 # Importing sim_bridge registers the gymnasium ids.
+from sim_bridge.envs import cube_packing_scene as scene
 from sim_bridge.experts.cube_packing import CubePackingExpert, CubePackingExpertConfig
 
 COLORS = ["red", "green", "blue", "yellow"]
@@ -123,8 +124,12 @@ def test_bad_orders_and_configs_are_rejected(env):
         CubePackingExpertConfig(execution_noise_corr=1.0)
     with pytest.raises(ValueError, match="execution_drop_prob"):
         CubePackingExpertConfig(execution_drop_prob=1.5)
+    with pytest.raises(ValueError, match="execution_drop_prob"):
+        CubePackingExpertConfig(execution_drop_prob=-0.1)
     with pytest.raises(ValueError, match="execution_drop_steps"):
         CubePackingExpertConfig(execution_drop_steps=0)
+    with pytest.raises(ValueError, match="execution_drop_latest"):
+        CubePackingExpertConfig(execution_drop_latest=2.5)
 
 
 def test_execution_noise_moves_the_executed_target_and_keeps_the_command_smooth():
@@ -162,11 +167,13 @@ def test_execution_drop_loses_the_cube_mid_carry_and_the_expert_picks_it_up_agai
     j = env.unwrapped.colors.index(first)
     n = len(env.unwrapped.colors)
     opened, held, packed = [], [info["predicates"][j]], [info["predicates"][n + j]]
+    commanded_xy = []
     for _ in range(200):
         command = expert.act(obs)
         executed = expert.executed(command)
         np.testing.assert_array_equal(executed[:3], command[:3])  # only the gripper is disturbed
         opened.append(executed[3] != command[3])
+        commanded_xy.append(command[:2])
         obs, _, _, _, info = env.step(executed)
         held.append(info["predicates"][j])
         packed.append(info["predicates"][n + j])
@@ -175,12 +182,16 @@ def test_execution_drop_loses_the_cube_mid_carry_and_the_expert_picks_it_up_agai
     starts = np.flatnonzero(np.diff(opened.astype(int)) == 1) + 1
     assert len(starts) >= 2, "expected a drop on each of at least two carries"
     assert np.all([opened[s : s + 4].all() and not opened[s + 4] for s in starts])
-    # The first cube is held, lost during the first drop, then grasped again: the expert aborts
-    # the placement and re-picks instead of carrying an empty gripper to the slot.
+    # The first cube is held, lost during the first drop (outside the container), then grasped
+    # again, and between the two the gripper never went on to the slot: the expert gave up the
+    # placement (carrying on to the slot, as without the abort, would come within 0 cm of it).
     lost = np.flatnonzero(held[:-1] & ~held[1:])
     assert len(lost) >= 2 and held[lost[0] + 1 :].any(), lost
     assert not packed[: lost[0] + 10].any(), "the first drop must leave the cube outside"
-    assert expert.skill == f"pack_{first}"
+    regrasp = lost[0] + 1 + int(np.argmax(held[lost[0] + 1 :]))
+    slot = np.asarray(scene.SLOT_XY[first])
+    gap = np.linalg.norm(np.array(commanded_xy[lost[0] : regrasp]) - slot, axis=1).min()
+    assert gap > 0.05, f"the gripper went to within {gap:.3f} m of the slot after the drop"
 
 
 def test_execution_noise_leaves_the_cube_orders_unchanged():

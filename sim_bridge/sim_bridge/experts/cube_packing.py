@@ -65,8 +65,10 @@ class CubePackingExpertConfig:
             raise ValueError(
                 f"execution_drop_prob must lie in [0, 1], got {self.execution_drop_prob}"
             )
-        if self.execution_drop_steps < 1 or self.execution_drop_latest < 1:
-            raise ValueError("execution_drop_steps and execution_drop_latest must be >= 1")
+        for key in ("execution_drop_steps", "execution_drop_latest"):
+            value = getattr(self, key)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{key} must be an integer >= 1, got {value!r}")
         if not 0.0 <= self.execution_noise_corr < 1.0:
             raise ValueError(
                 f"execution_noise_corr must lie in [0, 1), got {self.execution_noise_corr}"
@@ -136,7 +138,8 @@ class CubePackingExpert:
         follows the disturbed one, so the data also covers states off the expert's path,
         labelled with the command that corrects them: an xy offset gives off-centre grasps and
         cubes packed off-slot; a drop (the gripper opened mid-carry) gives a cube lying where
-        no clean demonstration leaves one, which the expert then picks up again.
+        no clean demonstration leaves one, which the expert then picks up again. Call it once
+        per env step: the drop window counts its calls.
         """
         cfg = self.config
         self._steps += 1
@@ -231,7 +234,7 @@ class CubePackingExpert:
             goal = waypoint()
             delta = goal - self._target
             dist = float(np.linalg.norm(delta))
-            if dist < 1e-9:
+            if dist < 1e-6:  # a cube resting against a wall can creep ~1e-8 m a step
                 # Judged against the executed target, so execution noise does not stall a move.
                 executed = goal + np.array([*self._offset, 0.0])
                 close = np.linalg.norm(self._gripper() - executed) < cfg.position_tolerance
