@@ -103,7 +103,7 @@ def test_default_order_is_a_seeded_permutation_of_the_unpacked_cubes(env):
     assert expert.done and expert.order == []
 
 
-def test_bad_orders_and_configs_are_rejected(env):
+def test_bad_orders_are_rejected(env):
     env.reset(seed=0)
     expert = CubePackingExpert()
     with pytest.raises(RuntimeError, match="reset"):
@@ -112,24 +112,25 @@ def test_bad_orders_and_configs_are_rejected(env):
         expert.reset(env, order=["red", "purple"])
     with pytest.raises(ValueError, match="repeats"):
         expert.reset(env, order=["red", "red"])
-    with pytest.raises(ValueError, match="max_speed"):
-        CubePackingExpertConfig(max_speed=0.0)
-    with pytest.raises(ValueError, match="release_command"):
-        CubePackingExpertConfig(release_command=1.0)
-    with pytest.raises(ValueError, match="carry_z"):
-        CubePackingExpertConfig(carry_z=0.01)
-    with pytest.raises(ValueError, match="execution_noise_xy"):
-        CubePackingExpertConfig(execution_noise_xy=-0.01)
-    with pytest.raises(ValueError, match="execution_noise_corr"):
-        CubePackingExpertConfig(execution_noise_corr=1.0)
-    with pytest.raises(ValueError, match="execution_drop_prob"):
-        CubePackingExpertConfig(execution_drop_prob=1.5)
-    with pytest.raises(ValueError, match="execution_drop_prob"):
-        CubePackingExpertConfig(execution_drop_prob=-0.1)
-    with pytest.raises(ValueError, match="execution_drop_steps"):
-        CubePackingExpertConfig(execution_drop_steps=0)
-    with pytest.raises(ValueError, match="execution_drop_latest"):
-        CubePackingExpertConfig(execution_drop_latest=2.5)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("max_speed", 0.0),
+        ("release_command", 1.0),
+        ("carry_z", 0.01),
+        ("execution_noise_xy", -0.01),
+        ("execution_noise_corr", 1.0),
+        ("execution_drop_prob", 1.5),
+        ("execution_drop_prob", -0.1),
+        ("execution_drop_steps", 0),
+        ("execution_drop_latest", 2.5),
+    ],
+)
+def test_bad_configs_are_rejected_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        CubePackingExpertConfig(**{field: value})
 
 
 def test_execution_noise_moves_the_executed_target_and_keeps_the_command_smooth():
