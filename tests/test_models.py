@@ -130,3 +130,25 @@ def test_sampling_is_deterministic_given_a_generator_and_varies_without():
     other = policy.sample(state, torch.Generator().manual_seed(4))
     assert torch.equal(one[0], two[0]) and torch.equal(one[1], two[1])
     assert not torch.equal(one[0], other[0])
+
+
+@pytest.mark.parametrize("approach", ["pacts", "action_only", "multitask"])
+def test_actions_marked_as_padding_get_no_loss(approach):
+    _, policy = make(approach, BACKBONES[0], OBJECTIVES[0])
+    b = batch()
+    b["action_is_pad"] = torch.zeros(4, 8, dtype=torch.bool)
+    b["action_is_pad"][1, 5:] = True  # sample 1's last 3 rows are another skill's actions
+    channels = 5 if approach == "pacts" else 3
+    errors = torch.rand(4, 8, channels)  # stands in for the objective's per-element errors
+    errors[1, 5:, :3] = 1e6
+    policy.objective.loss = lambda net, y0, cond: errors.clone()
+    loss, info = policy.compute_loss(b)
+    kept = torch.ones(4, 8, channels, dtype=torch.bool)
+    kept[1, 5:, :3] = False
+    if approach == "multitask":  # its beliefs come from a separate BCE head
+        assert info["action_loss"] == pytest.approx(errors[kept].mean().item(), rel=1e-6)
+    else:
+        assert loss.item() == pytest.approx(errors[kept].mean().item(), rel=1e-6)
+        assert info["action_loss"] == pytest.approx(errors[..., :3][kept[..., :3]].mean().item())
+    del b["action_is_pad"]
+    assert policy.compute_loss(b)[1]["action_loss"] > 1e4  # unmarked, those rows count

@@ -4,6 +4,7 @@ predicate labels, per-frame skill_index with the skill names, the camera video."
 import gymnasium as gym
 import numpy as np
 import pytest
+from pacts_core.cli import main
 from pacts_core.data.lerobot import LeRobotDataset
 from sim_bridge.envs.push_barrier import PushBarrierEnv
 from sim_bridge.experts.push_barrier import (
@@ -93,6 +94,9 @@ def test_recorder_refuses_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match="close_barrier_late"):
         record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
                             close_barrier_late=1.5)
+    with pytest.raises(ValueError, match="close_barrier_early"):
+        record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
+                            close_barrier_early=-0.1)
 
 
 def test_a_barrier_closed_late_shows_in_the_align_frames_and_the_expert_finishes(tmp_path):
@@ -111,3 +115,36 @@ def test_a_barrier_closed_late_shows_in_the_align_frames_and_the_expert_finishes
                                                                   SKILLS.index("align_l")}
     assert episode["observation.predicates"][late][:, 1:3].all()
     assert episode["observation.predicates"][-1, 3:].all()  # and both ended aligned
+
+
+def test_a_barrier_closed_early_sends_the_expert_back_and_is_cut_as_an_interruption(tmp_path):
+    root = record_push_barrier(tmp_path / "early", episodes=1, seed=SEED, camera=False,
+                               close_barrier_early=1.0)
+    episode = LeRobotDataset(root).episode(0)
+    open_flag = episode["observation.predicates"][:, 0]
+    skill = episode["skill_index"].ravel()
+    opened, closed, reopened = np.flatnonzero(np.diff(open_flag) != 0)[:3] + 1
+    assert open_flag[opened] and not open_flag[closed] and open_flag[reopened]
+    first = int(skill[opened])
+    assert SKILLS[first].startswith("align_")
+    assert set(skill[opened:closed].tolist()) == {first}  # aligning when it closed
+    assert 5 <= closed - opened <= 61  # 5-60 aligning steps in
+    block = SKILLS[first][-1]
+    through = episode["observation.predicates"][closed, 1 + "tl".index(block)]
+    assert not through  # closed in front of the block
+    # The expert turned to the button on the very next action and pressed it again.
+    assert set(skill[closed:reopened].tolist()) == {SKILLS.index("open_barrier")}
+    assert episode["observation.predicates"][-1, 3:].all()  # and still aligned both blocks
+
+    skills_dir = tmp_path / "skills"
+    assert main(["segment", str(root), "--pddl", "pddl/push_barrier", "--from-oracle",
+                 "observation.predicates", "--output-dir", str(skills_dir)]) == 0
+    attempts = LeRobotDataset(skills_dir / SKILLS[first])
+    assert attempts.num_episodes == 2  # the interrupted attempt, then the whole one
+    interrupted = attempts.episode(0)
+    assert interrupted["source.frame_index"].ravel().tolist() == list(range(opened, closed + 1))
+    assert interrupted["action_is_pad"].ravel().tolist() == [False] * (closed - opened) + [True]
+    assert not attempts.episode(1)["action_is_pad"].any()
+    recoveries = LeRobotDataset(skills_dir / "open_barrier")
+    assert recoveries.num_episodes == 2  # from the start, and from where it closed
+    assert recoveries.episode(1)["source.frame_index"][0] == closed

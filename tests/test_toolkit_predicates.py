@@ -41,13 +41,19 @@ def test_cube_packing_atoms_and_initial_state(cube):
     assert [a for a, v in cube.initial.items() if v] == ["(gripper_empty)"]
 
 
-def test_effects_come_from_the_action_definition(cube, push):
+def test_effects_and_preconditions_come_from_the_action_definition(cube, push):
     assert cube.action_effects("(pack red)") == SkillEffects(
-        add=("(packed red)", "(gripper_empty)"), delete=("(holding red)",)
+        add=("(packed red)", "(gripper_empty)"),
+        delete=("(holding red)",),
+        requires=("(gripper_empty)",),
+        requires_not=("(packed red)",),
     )
     assert cube.action_effects("( PACK  blue )").add[0] == "(packed blue)"
-    assert push.action_effects("(open_barrier)") == SkillEffects(add=("(barrier_open)",), delete=())
+    assert push.action_effects("(open_barrier)") == SkillEffects(
+        add=("(barrier_open)",), delete=(), requires_not=("(barrier_open)",)
+    )
     assert push.action_effects("(align l)").add == ("(through l)", "(aligned l)")
+    assert push.action_effects("(align l)").requires == ("(barrier_open)",)
     assert push.ground_actions() == {
         "open_barrier": "(open_barrier)",
         "align_t": "(align t)",

@@ -246,3 +246,58 @@ def test_cli_check_oracle_fails_on_shifted_keyframes(setup, tmp_path, capsys):
     assert "errors beyond +-2 frames" in capsys.readouterr().out
     assert main(args + ["--annotations", str(keyframes)]) == 2
     assert "nothing to do" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def push_domain():
+    return GroundDomain("pddl/push_barrier/domain.pddl", "pddl/push_barrier/problem.pddl")
+
+
+def push_labels(domain, length, changes):
+    """Dense labels from {atom: [(frame, value), ...]}, from the problem's initial state."""
+    keyframes = {}
+    for atom, points in changes.items():
+        for frame, value in points:
+            keyframes.setdefault(frame, {})[atom] = value
+    return dense_labels([Keyframe(f, v) for f, v in sorted(keyframes.items())], length, domain)
+
+
+def test_a_barrier_closed_in_front_of_the_block_cuts_an_interrupted_attempt(push_domain):
+    skills = skills_from_mapping(push_domain.ground_actions(), push_domain)
+    # opened at 3, closed at 7 with the T still on the start side, opened again at 10,
+    # the T through at 13 and aligned at 14.
+    labels = push_labels(push_domain, 16, {"(barrier_open)": [(3, True), (7, False), (10, True)],
+                                           "(through t)": [(13, True)],
+                                           "(aligned t)": [(14, True)]})
+    assert find_segments(labels, 0, skills, push_domain) == [
+        Segment("open_barrier", 0, 0, 3),
+        Segment("align_t", 0, 3, 7, interrupted=True),
+        Segment("open_barrier", 0, 7, 10),
+        Segment("align_t", 0, 10, 14),
+    ]
+
+
+def test_a_barrier_closed_behind_the_block_leaves_the_segment_whole(push_domain):
+    skills = skills_from_mapping(push_domain.ground_actions(), push_domain)
+    labels = push_labels(push_domain, 16, {"(barrier_open)": [(3, True), (9, False)],
+                                           "(through t)": [(8, True)],
+                                           "(aligned t)": [(14, True)]})
+    assert find_segments(labels, 0, skills, push_domain) == [
+        Segment("open_barrier", 0, 0, 3), Segment("align_t", 0, 3, 14)
+    ]
+
+
+def test_a_skill_breaking_its_own_precondition_is_not_an_interruption(setup):
+    _, domain, _, _ = setup
+    skills = skills_from_mapping(SKILLS, domain)
+    # pack_blue first; pack_red then grasps red (gripper_empty false) and releases it packed.
+    labels = dense_labels([
+        Keyframe(0, {"(gripper_empty)": True}),
+        Keyframe(2, {"(gripper_empty)": False, "(holding blue)": True}),
+        Keyframe(5, {"(gripper_empty)": True, "(holding blue)": False, "(packed blue)": True}),
+        Keyframe(7, {"(gripper_empty)": False, "(holding red)": True}),
+        Keyframe(11, {"(gripper_empty)": True, "(holding red)": False, "(packed red)": True}),
+    ], 14, domain)
+    assert find_segments(labels, 0, skills, domain) == [
+        Segment("pack_blue", 0, 0, 5), Segment("pack_red", 0, 5, 11)
+    ]

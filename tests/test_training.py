@@ -40,6 +40,20 @@ def test_windows_pad_by_repetition_at_episode_ends():
     assert windows[5]["state"][:, 0].tolist() == [0, 0]  # second episode does not see the first
 
 
+def test_windows_mark_the_rows_that_read_a_padded_action():
+    t = np.arange(5, dtype=np.float32)[:, None]
+    interrupted = EpisodeArrays(state=t, action=t, action_is_pad=np.arange(5) == 4)
+    whole = EpisodeArrays(state=t, action=t)
+    identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
+    windows = WindowDataset([interrupted, whole], 2, 3, identity, identity)
+    assert windows[1]["action_is_pad"].tolist() == [False, False, False]
+    assert windows[2]["action_is_pad"].tolist() == [False, False, True]  # rows 2, 3, 4
+    assert windows[4]["action_is_pad"].tolist() == [True, True, True]  # 4 repeated at the end
+    assert not windows[9]["action_is_pad"].any()  # an episode without marks
+    unmarked = WindowDataset([whole], 2, 3, identity, identity)
+    assert "action_is_pad" not in unmarked[0]  # nothing marked: batches stay as they were
+
+
 def test_normalizer_maps_limits_to_unit_range_and_back():
     values = np.array([[0.0, 5.0, 2.0], [10.0, 5.0, 4.0]], dtype=np.float32)
     norm = MinMaxNormalizer.fit(values)

@@ -35,7 +35,7 @@ def register(subparsers) -> None:
                         "execution_noise_xy=0.01 (cube_packing)")
     parser.add_argument("--recorder-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="keyword argument of the recorder (a YAML value), e.g. "
-                        "close_barrier_late=0.5 (push_barrier)")
+                        "close_barrier_late=0.5 or close_barrier_early=0.5 (push_barrier)")
     parser.set_defaults(func=run)
 
 

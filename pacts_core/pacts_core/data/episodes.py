@@ -6,6 +6,8 @@ import numpy as np
 
 from pacts_core.data.windows import EpisodeArrays
 
+ACTION_PAD_KEY = "action_is_pad"  # written by the toolkit for interrupted attempts
+
 
 @dataclass
 class EpisodeSource:
@@ -55,6 +57,11 @@ def load_episodes(
                     else None
                 ),
                 images=dataset.frames(i, image_key) if image_key is not None else None,
+                action_is_pad=(
+                    np.asarray(frames[ACTION_PAD_KEY], dtype=bool).reshape(-1)
+                    if ACTION_PAD_KEY in features
+                    else None
+                ),
             )
         )
         tasks.extend(t for t in dataset.tasks_of(i) if t not in tasks)

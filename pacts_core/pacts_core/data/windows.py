@@ -1,4 +1,5 @@
-"""Windowed training samples: (observation history, x = a_t..a_{t+H-1}, z = p_{t+1}..p_{t+H})."""
+"""Windowed training samples: (observation history, x = a_t..a_{t+H-1}, z = p_{t+1}..p_{t+H}),
+plus `action_is_pad` [H] when some frames' actions are marked as not the skill's."""
 
 from dataclasses import dataclass
 
@@ -20,12 +21,14 @@ class EpisodeArrays:
     """[T, J] labels in {0, 1}; row t is what holds at frame t."""
     images: np.ndarray | None = None
     """[T, H, W, 3] uint8 camera frames."""
+    action_is_pad: np.ndarray | None = None
+    """[T] bool: frames whose action is not the skill's (an interrupted attempt's last)."""
 
     def __post_init__(self):
         t = len(self.state)
         if t == 0:
             raise ValueError("episode has no frames")
-        for name in ("action", "predicates", "images"):
+        for name in ("action", "predicates", "images", "action_is_pad"):
             value = getattr(self, name)
             if value is not None and len(value) != t:
                 raise ValueError(f"episode {name} has {len(value)} frames, state has {t}")
@@ -67,6 +70,16 @@ class WindowDataset(torch.utils.data.Dataset):
             if has_images[0]
             else None
         )
+        pads = [e.action_is_pad for e in episodes]
+        self.action_is_pad = (
+            torch.from_numpy(
+                np.concatenate(
+                    [np.zeros(len(e.state), bool) if p is None else p for e, p in zip(episodes, pads)]
+                ).astype(bool).ravel()
+            )
+            if any(p is not None and p.any() for p in pads)
+            else None
+        )
         lengths = np.array([len(e.state) for e in episodes])
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         frame_start = np.repeat(starts, lengths)
@@ -99,6 +112,8 @@ class WindowDataset(torch.utils.data.Dataset):
         }
         if self.predicates is not None:
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
+        if self.action_is_pad is not None:
+            batch["action_is_pad"] = self.action_is_pad[self.action_index[idx]]
         if self.images is not None:
             batch["images"] = self.images[self.obs_index[idx]]
         return batch

@@ -83,6 +83,18 @@ def build_objective(config: PolicyConfig) -> DDPMObjective | CFMObjective:
     raise TypeError(f"unknown objective config {type(o).__name__}")
 
 
+def loss_weights(batch: Batch, shape: torch.Size, action_dim: int) -> torch.Tensor:
+    """[B, H, C] 1/0: the action channels of rows marked `action_is_pad` get no loss."""
+    weight = torch.ones(shape)
+    if "action_is_pad" in batch:
+        weight[..., :action_dim] = (~batch["action_is_pad"]).float()[..., None]
+    return weight
+
+
+def masked_mean(values: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    return (values * weight).sum() / weight.sum().clamp(min=1.0)
+
+
 class Policy(nn.Module):
     """Common interface: `compute_loss(batch) -> (loss, info)`, `sample(...) -> (x, beliefs)`."""
 
@@ -128,10 +140,13 @@ class GenerativePolicy(Policy):
             parts.append(labels_to_signed(batch["predicates"]))
         y0 = torch.cat(parts, dim=-1)
         per_element = self.objective.loss(self.backbone, y0, self.encode(batch))
-        loss = per_element.mean()
+        weight = loss_weights(batch, per_element.shape, self.action_dim)
+        loss = masked_mean(per_element, weight)
         info = {
             "loss": loss.item(),
-            "action_loss": per_element[..., : self.action_dim].mean().item(),
+            "action_loss": masked_mean(
+                per_element[..., : self.action_dim], weight[..., : self.action_dim]
+            ).item(),
         }
         if self.has_beliefs:
             info["predicate_loss"] = per_element[..., self.action_dim :].mean().item()
@@ -191,7 +206,10 @@ class MultiTaskPolicy(Policy):
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         cond = self.encode(batch)
-        action_loss = self.objective.loss(self.backbone, batch["action"], cond).mean()
+        per_element = self.objective.loss(self.backbone, batch["action"], cond)
+        action_loss = masked_mean(
+            per_element, loss_weights(batch, per_element.shape, self.action_dim)
+        )
         predicate_loss = F.binary_cross_entropy_with_logits(self.head(cond), batch["predicates"])
         loss = action_loss + self.config.predicate_loss_weight * predicate_loss
         return loss, {

@@ -27,10 +27,13 @@ def parse_ground_term(text: str) -> tuple[str, tuple[str, ...]]:
 
 @dataclass(frozen=True)
 class SkillEffects:
-    """What must hold when a skill is done: atoms made true (add) and made false (delete)."""
+    """What must hold when a skill is done: atoms made true (add) and made false (delete);
+    and, when known, what must hold for it to run (requires true, requires_not false)."""
 
     add: tuple[str, ...]
     delete: tuple[str, ...]
+    requires: tuple[str, ...] = ()
+    requires_not: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         both = sorted(set(self.add) & set(self.delete))
@@ -119,11 +122,35 @@ class GroundDomain:
         for effect in action.effects:
             if effect.is_conditional() or effect.is_forall():
                 raise ValueError(f"{ground_action!r}: conditional/forall effects are not supported")
-            terms = []
-            for arg in effect.fluent.args:
-                terms.append(
-                    binding[arg.parameter().name] if arg.is_parameter_exp() else arg.object().name
-                )
-            atom = atom_name(effect.fluent.fluent().name, terms)
+            atom = _ground_atom(effect.fluent, binding)
             (add if effect.value.bool_constant_value() else delete).append(atom)
-        return SkillEffects(add=tuple(add), delete=tuple(delete))
+        requires, requires_not = _literals(action.preconditions, binding)
+        return SkillEffects(
+            add=tuple(add), delete=tuple(delete), requires=requires, requires_not=requires_not
+        )
+
+
+def _ground_atom(fluent_exp, binding: dict[str, str]) -> str:
+    terms = [
+        binding[arg.parameter().name] if arg.is_parameter_exp() else arg.object().name
+        for arg in fluent_exp.args
+    ]
+    return atom_name(fluent_exp.fluent().name, terms)
+
+
+def _literals(preconditions, binding: dict[str, str]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(atoms required true, atoms required false) of a conjunction of literals; a precondition
+    of any other form (or, exists, ...) makes both empty: unknown, so nothing is checked."""
+    positive, negative = [], []
+    pending = list(preconditions)
+    while pending:
+        node = pending.pop(0)
+        if node.is_and():
+            pending[:0] = list(node.args)
+        elif node.is_fluent_exp():
+            positive.append(_ground_atom(node, binding))
+        elif node.is_not() and node.arg(0).is_fluent_exp():
+            negative.append(_ground_atom(node.arg(0), binding))
+        else:
+            return (), ()
+    return tuple(positive), tuple(negative)

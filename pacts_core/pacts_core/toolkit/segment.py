@@ -5,6 +5,12 @@ delete atoms false, for `min_hold` consecutive steps); the executing phase befor
 back-filled to the previous segment's end (episode start for the first), so consecutive
 segments share their boundary frame: it is the last frame of one skill and the first of the
 next. Steps after the last completed skill belong to no segment.
+
+An interrupted attempt is cut out of a segment: when the skill's preconditions stop holding
+mid-segment and another skill's effects then restore them (the barrier closed in front of the
+block, the button pressed again), the segment becomes the interrupted attempt (up to the
+frame that shows the violation, whose action is the recovery's and is marked
+`action_is_pad`), the recovering skill's segment, and the rest of the attempt.
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ SOURCE_FEATURES = {
     "source.frame_index": {"dtype": "int64", "shape": [1], "names": None},
 }
 SKILL_INDEX_FEATURE = "skill_index"
+ACTION_PAD_FEATURE = "action_is_pad"
+ACTION_PAD_SPEC = {"dtype": "bool", "shape": [1], "names": None}
 
 
 @dataclass(frozen=True)
@@ -34,6 +42,7 @@ class Segment:
     episode: int
     start: int  # first frame, inclusive
     end: int  # the frame where the skill's effects first all hold, inclusive
+    interrupted: bool = False  # ends where its preconditions broke; the last action is not its
 
     def __post_init__(self) -> None:
         if not 0 <= self.start < self.end:
@@ -42,11 +51,22 @@ class Segment:
 
 def effects_hold(labels: np.ndarray, effects: SkillEffects, domain: GroundDomain) -> np.ndarray:
     """bool [T]: whether every effect of the skill holds at each step."""
+    return _all_hold(labels, effects.add, effects.delete, domain)
+
+
+def requirements_hold(
+    labels: np.ndarray, effects: SkillEffects, domain: GroundDomain
+) -> np.ndarray:
+    """bool [T]: whether the skill's known preconditions hold at each step."""
+    return _all_hold(labels, effects.requires, effects.requires_not, domain)
+
+
+def _all_hold(labels, true_atoms, false_atoms, domain: GroundDomain) -> np.ndarray:
     hold = np.ones(len(labels), dtype=bool)
-    for atom in effects.add:
-        hold &= labels[:, domain.index(atom)]
-    for atom in effects.delete:
-        hold &= ~labels[:, domain.index(atom)]
+    for atom in true_atoms:
+        hold &= labels[:, domain.index(atom)].astype(bool)
+    for atom in false_atoms:
+        hold &= ~labels[:, domain.index(atom)].astype(bool)
     return hold
 
 
@@ -85,9 +105,50 @@ def find_segments(
             )
     segments, start = [], 0
     for skill in order:
-        segments.append(Segment(skill=skill, episode=episode, start=start, end=ends[skill]))
+        segment = Segment(skill=skill, episode=episode, start=start, end=ends[skill])
+        segments.extend(split_interruptions(segment, labels, skills, domain, min_hold))
         start = ends[skill]
     return segments
+
+
+def split_interruptions(
+    segment: Segment,
+    labels: np.ndarray,
+    skills: dict[str, SkillEffects],
+    domain: GroundDomain,
+    min_hold: int = 1,
+) -> list[Segment]:
+    """The segment, or its interrupted attempts, recovering segments and the final attempt."""
+    own = skills[segment.skill]
+    ok = requirements_hold(labels, own, domain)
+    s, e = segment.start, segment.end
+    broken = np.flatnonzero(~ok[s + 1 : e]) + s + 1
+    if not ok[s] or not len(broken):
+        return [segment]
+    c = int(broken[0])
+    restored = np.flatnonzero(ok[c + 1 : e]) + c + 1
+    if not len(restored):  # never restored: the skill went on without them (a closed barrier
+        return [segment]  # behind blocks already through)
+    r = int(restored[0])
+    violated = {a for a in own.requires if not labels[c, domain.index(a)]}
+    violated_not = {a for a in own.requires_not if labels[c, domain.index(a)]}
+    recovering = []
+    for name, other in skills.items():
+        hold = effects_hold(labels, other, domain)
+        starts = completion_step(hold[r - 1 :], min_hold) == 1
+        restores = violated & set(other.add) or violated_not & set(other.delete)
+        if name != segment.skill and starts and restores and requirements_hold(
+            labels[c : c + 1], other, domain
+        )[0]:
+            recovering.append(name)
+    if len(recovering) != 1:  # none, or ambiguous: keep the segment whole
+        return [segment]
+    episode = segment.episode
+    return [
+        Segment(segment.skill, episode, s, c, interrupted=True),
+        Segment(recovering[0], episode, c, r),
+        *split_interruptions(Segment(segment.skill, episode, r, e), labels, skills, domain, min_hold),
+    ]
 
 
 def skill_index(segments: list[Segment], skills: list[str], length: int) -> np.ndarray:
@@ -183,7 +244,9 @@ def write_skill_datasets(
     labels_feature: str = LABELS_FEATURE,
     video: VideoEncoding | None = None,
 ) -> dict[str, Path]:
-    """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill.
+    """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill;
+    `action_is_pad` marks the last frame of an interrupted attempt, whose action is not the
+    skill's (training masks it, the frame still teaches the beliefs).
 
     Skills with no segment get no dataset. Returns skill -> dataset root."""
     output_dir = Path(output_dir)
@@ -191,10 +254,11 @@ def write_skill_datasets(
         {s.skill for segs in labelling.segments.values() for s in segs}, key=skills.index
     )
     _check_inputs(ds, labels_feature, [output_dir / s for s in found])
-    replaced = {labels_feature, SKILL_INDEX_FEATURE, *SOURCE_FEATURES}
+    replaced = {labels_feature, SKILL_INDEX_FEATURE, ACTION_PAD_FEATURE, *SOURCE_FEATURES}
     keys = list(copied_features(ds, replaced))
     features = copied_features(ds, replaced)
     features[labels_feature] = labels_spec(domain)
+    features[ACTION_PAD_FEATURE] = ACTION_PAD_SPEC
     features.update(SOURCE_FEATURES)
     writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
     try:
@@ -205,8 +269,11 @@ def write_skill_datasets(
             labels = labelling.labels[episode]
             for segment in segments:
                 stop = segment.end + 1
+                pad = np.zeros(stop - segment.start, dtype=bool)
+                pad[-1] = segment.interrupted
                 extra = {
                     labels_feature: labels[segment.start : stop],
+                    ACTION_PAD_FEATURE: pad,
                     **_source_columns(episode, segment.start, stop),
                 }
                 source.copy_span(

@@ -85,8 +85,12 @@ class PushBarrierExpert:
     def act(self, obs) -> np.ndarray:
         if self.env is None:
             raise RuntimeError("call reset(env) before act(obs)")
-        if self.skill == "open_barrier" and self.env.world.barrier_open:
+        world = self.env.world
+        if self.skill == "open_barrier" and world.barrier_open:
             self._queue.clear()  # pressed: stop heading for the button
+        pushing = self.skill is not None and self.skill.startswith("align_")
+        if pushing and not world.barrier_open and not world.through(self.skill[-1]):
+            self._queue.clear()  # closed in front of the block: go to the button at once
         if not self._queue:
             self._decide()
         if self._queue:
@@ -202,6 +206,7 @@ def record_push_barrier(
     expert: dict | None = None,
     env_kwargs: dict | None = None,
     close_barrier_late: float = 0.0,
+    close_barrier_early: float = 0.0,
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
@@ -211,9 +216,14 @@ def record_push_barrier(
     `camera`, the 96 x 96 camera as video. `expert` holds PushBarrierExpertConfig fields.
     `close_barrier_late`: the fraction of episodes (drawn from each episode's seed) in which the
     barrier is closed once both blocks are through, so that align segments also show a closed
-    barrier. `env_kwargs` go to gym.make."""
-    if not 0.0 <= close_barrier_late <= 1.0:
-        raise ValueError(f"close_barrier_late must lie in [0, 1], got {close_barrier_late}")
+    barrier. `close_barrier_early`: the fraction in which it is closed in front of a block
+    being aligned, 5-60 steps into that align (drawn from the seed too); the expert goes back
+    to the button, so the toolkit cuts an interrupted align attempt and a second open_barrier
+    segment from the episode. `env_kwargs` go to gym.make."""
+    for name, value in (("close_barrier_late", close_barrier_late),
+                        ("close_barrier_early", close_barrier_early)):
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"{name} must lie in [0, 1], got {value}")
     expert = dict(expert or {})
     if isinstance(expert.get("planner"), dict):  # e.g. --expert-arg planner.candidates=8
         expert["planner"] = PushPlannerConfig(**expert["planner"])
@@ -225,10 +235,19 @@ def record_push_barrier(
         features=lambda u: demo_features(u, "observation.predicates", camera, skill_index),
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
-            close_barrier_late=np.random.default_rng(s).random() < close_barrier_late,
+            **_closings(s, close_barrier_late, close_barrier_early),
         ),
         env_kwargs=env_kwargs,
     )
+
+
+def _closings(seed: int, late: float, early: float) -> dict:
+    """Which closings episode `seed` gets; the late draw comes first, as before early existed."""
+    rng = np.random.default_rng(seed)
+    close_late = bool(rng.random() < late)
+    delay = int(rng.integers(5, 61))
+    return {"close_barrier_late": close_late,
+            "close_barrier_early_after": delay if rng.random() < early else None}
 
 
 def demonstration(
@@ -238,13 +257,17 @@ def demonstration(
     seed: int,
     order: list[str] | None = None,
     close_barrier_late: bool = False,
+    close_barrier_early_after: int | None = None,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
     the successful observation with the previous action repeated, so the final predicate
     configuration (both blocks aligned) is in the data. `close_barrier_late`: close the barrier
     (the env's perturbation) as soon as both blocks and the agent are beyond it; the expert
-    goes on aligning, since only a block still to pass needs the barrier open."""
+    goes on aligning, since only a block still to pass needs the barrier open.
+    `close_barrier_early_after`: close it once that many steps of aligning have passed, with the
+    block being aligned still on the start side (and none in the gap); the expert then goes
+    back to the button."""
     obs, info = env.reset(seed=seed)
     u = env.unwrapped
     expert.reset(env, order=order)
@@ -263,6 +286,7 @@ def demonstration(
         if pixels:
             columns[CAMERA_KEY].append(obs["pixels"])
 
+    aligning = 0
     while True:
         action = expert.act(obs)
         skill = expert.skill
@@ -273,6 +297,12 @@ def demonstration(
             break
         if truncated:
             return None
+        aligning += skill.startswith("align_")
+        if (close_barrier_early_after is not None and aligning >= close_barrier_early_after
+                and skill.startswith("align_") and not u.world.through(skill[-1])
+                and u.perturb("close_barrier")[0]):
+            close_barrier_early_after = None
+            obs, info = u.observe()
         if close_barrier_late and _all_beyond_barrier(u) and u.perturb("close_barrier")[0]:
             close_barrier_late = False
             obs, info = u.observe()
