@@ -132,23 +132,37 @@ def test_sampling_is_deterministic_given_a_generator_and_varies_without():
     assert not torch.equal(one[0], other[0])
 
 
-@pytest.mark.parametrize("approach", ["pacts", "action_only", "multitask"])
-def test_actions_marked_as_padding_get_no_loss(approach):
+@pytest.mark.parametrize("approach", list(APPROACHES))
+def test_rows_marked_as_padding_get_no_loss(approach):
     _, policy = make(approach, BACKBONES[0], OBJECTIVES[0])
     b = batch()
     b["action_is_pad"] = torch.zeros(4, 8, dtype=torch.bool)
     b["action_is_pad"][1, 5:] = True  # sample 1's last 3 rows are another skill's actions
-    channels = 5 if approach == "pacts" else 3
-    errors = torch.rand(4, 8, channels)  # stands in for the objective's per-element errors
-    errors[1, 5:, :3] = 1e6
-    policy.objective.loss = lambda net, y0, cond: errors.clone()
-    loss, info = policy.compute_loss(b)
-    kept = torch.ones(4, 8, channels, dtype=torch.bool)
+    b["predicates_is_pad"] = torch.zeros(4, 8, dtype=torch.bool)
+    b["predicates_is_pad"][2, 6:] = True  # sample 2 cannot foresee its last 2 rows
+    kept = torch.ones(4, 8, 5, dtype=torch.bool)  # [actions | predicates]
     kept[1, 5:, :3] = False
-    if approach == "multitask":  # its beliefs come from a separate BCE head
-        assert info["action_loss"] == pytest.approx(errors[kept].mean().item(), rel=1e-6)
-    else:
-        assert loss.item() == pytest.approx(errors[kept].mean().item(), rel=1e-6)
+    kept[2, 6:, 3:] = False
+    if policy.has_actions:
+        channels = 5 if approach == "pacts" else 3
+        errors = torch.rand(4, 8, channels)  # stands in for the objective's per-element errors
+        errors[~kept[..., :channels]] = 1e6
+        policy.objective.loss = lambda net, y0, cond: errors.clone()
+        loss, info = policy.compute_loss(b)
         assert info["action_loss"] == pytest.approx(errors[..., :3][kept[..., :3]].mean().item())
-    del b["action_is_pad"]
-    assert policy.compute_loss(b)[1]["action_loss"] > 1e4  # unmarked, those rows count
+        if approach == "pacts":
+            assert loss.item() == pytest.approx(errors[kept].mean().item(), rel=1e-6)
+            assert info["predicate_loss"] == pytest.approx(errors[..., 3:][kept[..., 3:]].mean())
+    if approach in ("predicate_only", "multitask"):  # a BCE head: the masked targets flipped
+        flipped = {**b, "predicates": torch.where(b["predicates_is_pad"][..., None],
+                                                  1.0 - b["predicates"], b["predicates"])}
+        torch.manual_seed(0)
+        first = policy.compute_loss(b)[1]["predicate_loss"]
+        torch.manual_seed(0)
+        assert policy.compute_loss(flipped)[1]["predicate_loss"] == pytest.approx(first)
+        del flipped["predicates_is_pad"]
+        torch.manual_seed(0)
+        assert policy.compute_loss(flipped)[1]["predicate_loss"] != pytest.approx(first)
+    del b["action_is_pad"], b["predicates_is_pad"]
+    if policy.has_actions:
+        assert policy.compute_loss(b)[1]["action_loss"] > 1e4  # unmarked, those rows count

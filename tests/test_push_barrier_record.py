@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from pacts_core.cli import main
 from pacts_core.data.lerobot import LeRobotDataset
+from pacts_core.toolkit.segment import INTERRUPTION_FRAMES
 from sim_bridge.envs.push_barrier import PushBarrierEnv
 from sim_bridge.experts.push_barrier import (
     CAMERA_KEY,
@@ -142,9 +143,12 @@ def test_a_barrier_closed_early_sends_the_expert_back_and_is_cut_as_an_interrupt
     attempts = LeRobotDataset(skills_dir / SKILLS[first])
     assert attempts.num_episodes == 2  # the interrupted attempt, then the whole one
     interrupted = attempts.episode(0)
-    assert interrupted["source.frame_index"].ravel().tolist() == list(range(opened, closed + 1))
-    assert interrupted["action_is_pad"].ravel().tolist() == [False] * (closed - opened) + [True]
-    assert not attempts.episode(1)["action_is_pad"].any()
+    end = min(closed + INTERRUPTION_FRAMES, reopened)  # the closed frames it keeps, at most 8
+    assert interrupted["source.frame_index"].ravel().tolist() == list(range(opened, end))
+    assert interrupted["interruption"].ravel().tolist() == (
+        [False] * (closed - opened) + [True] * (end - closed)
+    )
+    assert not attempts.episode(1)["interruption"].any()
     recoveries = LeRobotDataset(skills_dir / "open_barrier")
     assert recoveries.num_episodes == 2  # from the start, and from where it closed
     assert recoveries.episode(1)["source.frame_index"][0] == closed

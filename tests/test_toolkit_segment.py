@@ -269,9 +269,10 @@ def test_a_barrier_closed_in_front_of_the_block_cuts_an_interrupted_attempt(push
     labels = push_labels(push_domain, 16, {"(barrier_open)": [(3, True), (7, False), (10, True)],
                                            "(through t)": [(13, True)],
                                            "(aligned t)": [(14, True)]})
+    # The attempt keeps the closed frames 7-9, up to the one before the barrier is open again.
     assert find_segments(labels, 0, skills, push_domain) == [
         Segment("open_barrier", 0, 0, 3),
-        Segment("align_t", 0, 3, 7, interrupted=True),
+        Segment("align_t", 0, 3, 9, interruption=7),
         Segment("open_barrier", 0, 7, 10),
         Segment("align_t", 0, 10, 14),
     ]

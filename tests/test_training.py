@@ -40,16 +40,19 @@ def test_windows_pad_by_repetition_at_episode_ends():
     assert windows[5]["state"][:, 0].tolist() == [0, 0]  # second episode does not see the first
 
 
-def test_windows_mark_the_rows_that_read_a_padded_action():
-    t = np.arange(5, dtype=np.float32)[:, None]
-    interrupted = EpisodeArrays(state=t, action=t, action_is_pad=np.arange(5) == 4)
-    whole = EpisodeArrays(state=t, action=t)
+def test_windows_mask_what_an_interruption_makes_unlearnable():
+    t = np.arange(6, dtype=np.float32)[:, None]
+    interrupted = EpisodeArrays(state=t, action=t, predicates=t >= 4, interruption=t[:, 0] >= 4)
+    whole = EpisodeArrays(state=t, action=t, predicates=t >= 4)
     identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
     windows = WindowDataset([interrupted, whole], 2, 3, identity, identity)
-    assert windows[1]["action_is_pad"].tolist() == [False, False, False]
-    assert windows[2]["action_is_pad"].tolist() == [False, False, True]  # rows 2, 3, 4
-    assert windows[4]["action_is_pad"].tolist() == [True, True, True]  # 4 repeated at the end
-    assert not windows[9]["action_is_pad"].any()  # an episode without marks
+    assert not windows[1]["action_is_pad"].any()  # actions 1, 2, 3
+    assert windows[2]["action_is_pad"].tolist() == [False, False, True]  # 2, 3, 4
+    assert windows[5]["action_is_pad"].tolist() == [True, True, True]  # 5, then 5 repeated
+    # Frame 2 cannot foresee frames 4 and 5 (rows 3, 4, 5), frames 4 and 5 see the interruption.
+    assert windows[2]["predicates_is_pad"].tolist() == [False, True, True]
+    assert not windows[4]["predicates_is_pad"].any()
+    assert not windows[9]["action_is_pad"].any() and not windows[9]["predicates_is_pad"].any()
     unmarked = WindowDataset([whole], 2, 3, identity, identity)
     assert "action_is_pad" not in unmarked[0]  # nothing marked: batches stay as they were
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from pacts_core.data.windows import EpisodeArrays
 
-ACTION_PAD_KEY = "action_is_pad"  # written by the toolkit for interrupted attempts
+INTERRUPTION_KEY = "interruption"  # written by the toolkit for interrupted attempts
 
 
 @dataclass
@@ -57,9 +57,9 @@ def load_episodes(
                     else None
                 ),
                 images=dataset.frames(i, image_key) if image_key is not None else None,
-                action_is_pad=(
-                    np.asarray(frames[ACTION_PAD_KEY], dtype=bool).reshape(-1)
-                    if ACTION_PAD_KEY in features
+                interruption=(
+                    np.asarray(frames[INTERRUPTION_KEY], dtype=bool).reshape(-1)
+                    if INTERRUPTION_KEY in features
                     else None
                 ),
             )

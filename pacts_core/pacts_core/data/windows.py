@@ -1,5 +1,7 @@
 """Windowed training samples: (observation history, x = a_t..a_{t+H-1}, z = p_{t+1}..p_{t+H}),
-plus `action_is_pad` [H] when some frames' actions are marked as not the skill's."""
+plus the loss masks `action_is_pad` and `predicates_is_pad` [H] where episodes mark frames of
+an interruption: their actions are not the skill's, and a window from before the interruption
+cannot foresee it (only windows from within it learn its predicates)."""
 
 from dataclasses import dataclass
 
@@ -21,14 +23,14 @@ class EpisodeArrays:
     """[T, J] labels in {0, 1}; row t is what holds at frame t."""
     images: np.ndarray | None = None
     """[T, H, W, 3] uint8 camera frames."""
-    action_is_pad: np.ndarray | None = None
-    """[T] bool: frames whose action is not the skill's (an interrupted attempt's last)."""
+    interruption: np.ndarray | None = None
+    """[T] bool: frames of an interruption (an interrupted attempt's last frames)."""
 
     def __post_init__(self):
         t = len(self.state)
         if t == 0:
             raise ValueError("episode has no frames")
-        for name in ("action", "predicates", "images", "action_is_pad"):
+        for name in ("action", "predicates", "images", "interruption"):
             value = getattr(self, name)
             if value is not None and len(value) != t:
                 raise ValueError(f"episode {name} has {len(value)} frames, state has {t}")
@@ -70,14 +72,14 @@ class WindowDataset(torch.utils.data.Dataset):
             if has_images[0]
             else None
         )
-        pads = [e.action_is_pad for e in episodes]
-        self.action_is_pad = (
+        marks = [e.interruption for e in episodes]
+        self.interruption = (
             torch.from_numpy(
                 np.concatenate(
-                    [np.zeros(len(e.state), bool) if p is None else p for e, p in zip(episodes, pads)]
-                ).astype(bool).ravel()
+                    [np.zeros(len(e.state), bool) if m is None else m for e, m in zip(episodes, marks)]
+                ).astype(bool)
             )
-            if any(p is not None and p.any() for p in pads)
+            if any(m is not None and m.any() for m in marks)
             else None
         )
         lengths = np.array([len(e.state) for e in episodes])
@@ -112,8 +114,10 @@ class WindowDataset(torch.utils.data.Dataset):
         }
         if self.predicates is not None:
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
-        if self.action_is_pad is not None:
-            batch["action_is_pad"] = self.action_is_pad[self.action_index[idx]]
+        if self.interruption is not None:
+            batch["action_is_pad"] = self.interruption[self.action_index[idx]]
+            before = ~self.interruption[self.obs_index[idx, -1]]
+            batch["predicates_is_pad"] = self.interruption[self.predicate_index[idx]] & before[:, None]
         if self.images is not None:
             batch["images"] = self.images[self.obs_index[idx]]
         return batch

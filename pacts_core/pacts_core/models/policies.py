@@ -84,15 +84,26 @@ def build_objective(config: PolicyConfig) -> DDPMObjective | CFMObjective:
 
 
 def loss_weights(batch: Batch, shape: torch.Size, action_dim: int) -> torch.Tensor:
-    """[B, H, C] 1/0: the action channels of rows marked `action_is_pad` get no loss."""
+    """[B, H, C] 1/0 over [actions | predicates]: rows marked `action_is_pad` give their action
+    channels no loss, rows marked `predicates_is_pad` their predicate channels."""
     weight = torch.ones(shape)
-    if "action_is_pad" in batch:
+    if "action_is_pad" in batch and action_dim:
         weight[..., :action_dim] = (~batch["action_is_pad"]).float()[..., None]
+    if "predicates_is_pad" in batch and shape[-1] > action_dim:
+        weight[..., action_dim:] = (~batch["predicates_is_pad"]).float()[..., None]
     return weight
 
 
 def masked_mean(values: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
     return (values * weight).sum() / weight.sum().clamp(min=1.0)
+
+
+def predicate_bce(logits: torch.Tensor, batch: Batch) -> torch.Tensor:
+    """The belief heads' BCE, without the rows marked `predicates_is_pad`."""
+    per_element = F.binary_cross_entropy_with_logits(
+        logits, batch["predicates"], reduction="none"
+    )
+    return masked_mean(per_element, loss_weights(batch, per_element.shape, 0))
 
 
 class Policy(nn.Module):
@@ -149,7 +160,9 @@ class GenerativePolicy(Policy):
             ).item(),
         }
         if self.has_beliefs:
-            info["predicate_loss"] = per_element[..., self.action_dim :].mean().item()
+            info["predicate_loss"] = masked_mean(
+                per_element[..., self.action_dim :], weight[..., self.action_dim :]
+            ).item()
         return loss, info
 
     def sample(
@@ -179,8 +192,7 @@ class PredicateOnlyPolicy(Policy):
         )
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
-        logits = self.head(self.encode(batch))
-        loss = F.binary_cross_entropy_with_logits(logits, batch["predicates"])
+        loss = predicate_bce(self.head(self.encode(batch)), batch)
         return loss, {"loss": loss.item(), "predicate_loss": loss.item()}
 
     def sample(
@@ -210,7 +222,7 @@ class MultiTaskPolicy(Policy):
         action_loss = masked_mean(
             per_element, loss_weights(batch, per_element.shape, self.action_dim)
         )
-        predicate_loss = F.binary_cross_entropy_with_logits(self.head(cond), batch["predicates"])
+        predicate_loss = predicate_bce(self.head(cond), batch)
         loss = action_loss + self.config.predicate_loss_weight * predicate_loss
         return loss, {
             "loss": loss.item(),

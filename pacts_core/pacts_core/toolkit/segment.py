@@ -8,9 +8,9 @@ next. Steps after the last completed skill belong to no segment.
 
 An interrupted attempt is cut out of a segment: when the skill's preconditions stop holding
 mid-segment and another skill's effects then restore them (the barrier closed in front of the
-block, the button pressed again), the segment becomes the interrupted attempt (up to the
-frame that shows the violation, whose action is the recovery's and is marked
-`action_is_pad`), the recovering skill's segment, and the rest of the attempt.
+block, the button pressed again), the segment becomes the interrupted attempt (ending a few
+frames into the interruption, which are marked `interruption`), the recovering skill's
+segment, and the rest of the attempt.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ SOURCE_FEATURES = {
     "source.frame_index": {"dtype": "int64", "shape": [1], "names": None},
 }
 SKILL_INDEX_FEATURE = "skill_index"
-ACTION_PAD_FEATURE = "action_is_pad"
-ACTION_PAD_SPEC = {"dtype": "bool", "shape": [1], "names": None}
+INTERRUPTION_FEATURE = "interruption"
+INTERRUPTION_SPEC = {"dtype": "bool", "shape": [1], "names": None}
+INTERRUPTION_FRAMES = 8  # frames of an interruption an attempt keeps, for the beliefs to learn it
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class Segment:
     episode: int
     start: int  # first frame, inclusive
     end: int  # the frame where the skill's effects first all hold, inclusive
-    interrupted: bool = False  # ends where its preconditions broke; the last action is not its
+    interruption: int | None = None  # frame where its preconditions broke: from it, no action
 
     def __post_init__(self) -> None:
         if not 0 <= self.start < self.end:
@@ -118,7 +119,9 @@ def split_interruptions(
     domain: GroundDomain,
     min_hold: int = 1,
 ) -> list[Segment]:
-    """The segment, or its interrupted attempts, recovering segments and the final attempt."""
+    """The segment, or its interrupted attempts, recovering segments and the final attempt. An
+    attempt keeps up to INTERRUPTION_FRAMES frames from the interruption on (never the frame
+    where the preconditions hold again): they show it, so the beliefs can learn it."""
     own = skills[segment.skill]
     ok = requirements_hold(labels, own, domain)
     s, e = segment.start, segment.end
@@ -145,7 +148,7 @@ def split_interruptions(
         return [segment]
     episode = segment.episode
     return [
-        Segment(segment.skill, episode, s, c, interrupted=True),
+        Segment(segment.skill, episode, s, min(c + INTERRUPTION_FRAMES, r) - 1, interruption=c),
         Segment(recovering[0], episode, c, r),
         *split_interruptions(Segment(segment.skill, episode, r, e), labels, skills, domain, min_hold),
     ]
@@ -245,8 +248,9 @@ def write_skill_datasets(
     video: VideoEncoding | None = None,
 ) -> dict[str, Path]:
     """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill;
-    `action_is_pad` marks the last frame of an interrupted attempt, whose action is not the
-    skill's (training masks it, the frame still teaches the beliefs).
+    `interruption` marks the frames an interrupted attempt keeps from its interruption on:
+    their actions are the recovery's, and earlier frames could not have foreseen them, so
+    training gives their actions no loss and lets only windows from within them learn them.
 
     Skills with no segment get no dataset. Returns skill -> dataset root."""
     output_dir = Path(output_dir)
@@ -254,11 +258,11 @@ def write_skill_datasets(
         {s.skill for segs in labelling.segments.values() for s in segs}, key=skills.index
     )
     _check_inputs(ds, labels_feature, [output_dir / s for s in found])
-    replaced = {labels_feature, SKILL_INDEX_FEATURE, ACTION_PAD_FEATURE, *SOURCE_FEATURES}
+    replaced = {labels_feature, SKILL_INDEX_FEATURE, INTERRUPTION_FEATURE, *SOURCE_FEATURES}
     keys = list(copied_features(ds, replaced))
     features = copied_features(ds, replaced)
     features[labels_feature] = labels_spec(domain)
-    features[ACTION_PAD_FEATURE] = ACTION_PAD_SPEC
+    features[INTERRUPTION_FEATURE] = INTERRUPTION_SPEC
     features.update(SOURCE_FEATURES)
     writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
     try:
@@ -269,11 +273,11 @@ def write_skill_datasets(
             labels = labelling.labels[episode]
             for segment in segments:
                 stop = segment.end + 1
-                pad = np.zeros(stop - segment.start, dtype=bool)
-                pad[-1] = segment.interrupted
+                frames = np.arange(segment.start, stop)
+                first = segment.interruption if segment.interruption is not None else stop
                 extra = {
                     labels_feature: labels[segment.start : stop],
-                    ACTION_PAD_FEATURE: pad,
+                    INTERRUPTION_FEATURE: frames >= first,
                     **_source_columns(episode, segment.start, stop),
                 }
                 source.copy_span(
