@@ -72,14 +72,12 @@ class WindowDataset(torch.utils.data.Dataset):
             if has_images[0]
             else None
         )
-        marks = [e.interruption for e in episodes]
+        marks = [
+            np.zeros(len(e.state), bool) if e.interruption is None else e.interruption
+            for e in episodes
+        ]
         self.interruption = (
-            torch.from_numpy(
-                np.concatenate(
-                    [np.zeros(len(e.state), bool) if m is None else m for e, m in zip(episodes, marks)]
-                ).astype(bool)
-            )
-            if any(m is not None and m.any() for m in marks)
+            torch.from_numpy(np.concatenate(marks).astype(bool)) if any(m.any() for m in marks)
             else None
         )
         lengths = np.array([len(e.state) for e in episodes])
@@ -116,8 +114,8 @@ class WindowDataset(torch.utils.data.Dataset):
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
         if self.interruption is not None:
             batch["action_is_pad"] = self.interruption[self.action_index[idx]]
-            before = ~self.interruption[self.obs_index[idx, -1]]
-            batch["predicates_is_pad"] = self.interruption[self.predicate_index[idx]] & before[:, None]
+            before = ~self.interruption[self.obs_index[idx, -1]][:, None]
+            batch["predicates_is_pad"] = self.interruption[self.predicate_index[idx]] & before
         if self.images is not None:
             batch["images"] = self.images[self.obs_index[idx]]
         return batch

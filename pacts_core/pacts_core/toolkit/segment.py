@@ -42,7 +42,7 @@ class Segment:
     skill: str
     episode: int
     start: int  # first frame, inclusive
-    end: int  # the frame where the skill's effects first all hold, inclusive
+    end: int  # the frame where the skill's effects first all hold (or an attempt stops), inclusive
     interruption: int | None = None  # frame where its preconditions broke: from it, no action
 
     def __post_init__(self) -> None:
@@ -147,10 +147,11 @@ def split_interruptions(
     if len(recovering) != 1:  # none, or ambiguous: keep the segment whole
         return [segment]
     episode = segment.episode
+    rest = Segment(segment.skill, episode, r, e)
     return [
         Segment(segment.skill, episode, s, min(c + INTERRUPTION_FRAMES, r) - 1, interruption=c),
         Segment(recovering[0], episode, c, r),
-        *split_interruptions(Segment(segment.skill, episode, r, e), labels, skills, domain, min_hold),
+        *split_interruptions(rest, labels, skills, domain, min_hold),
     ]
 
 
