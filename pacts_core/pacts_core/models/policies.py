@@ -83,13 +83,13 @@ def build_objective(config: PolicyConfig) -> DDPMObjective | CFMObjective:
     raise TypeError(f"unknown objective config {type(o).__name__}")
 
 
-def loss_weights(batch: Batch, shape: torch.Size, action_dim: int) -> torch.Tensor:
-    """[B, H, C] 1/0 over [actions | predicates]: rows marked `action_is_pad` give their action
-    channels no loss, rows marked `predicates_is_pad` their predicate channels."""
-    weight = torch.ones(shape)
+def loss_weights(batch: Batch, per_element: torch.Tensor, action_dim: int) -> torch.Tensor:
+    """1/0 like the [B, H, C] loss over [actions | predicates]: rows marked `action_is_pad` give
+    their action channels no loss, rows marked `predicates_is_pad` their predicate channels."""
+    weight = torch.ones_like(per_element)
     if "action_is_pad" in batch and action_dim:
         weight[..., :action_dim] = (~batch["action_is_pad"]).float()[..., None]
-    if "predicates_is_pad" in batch and shape[-1] > action_dim:
+    if "predicates_is_pad" in batch and per_element.shape[-1] > action_dim:
         weight[..., action_dim:] = (~batch["predicates_is_pad"]).float()[..., None]
     return weight
 
@@ -103,7 +103,7 @@ def predicate_bce(logits: torch.Tensor, batch: Batch) -> torch.Tensor:
     per_element = F.binary_cross_entropy_with_logits(
         logits, batch["predicates"], reduction="none"
     )
-    return masked_mean(per_element, loss_weights(batch, per_element.shape, 0))
+    return masked_mean(per_element, loss_weights(batch, per_element, 0))
 
 
 class Policy(nn.Module):
@@ -151,7 +151,7 @@ class GenerativePolicy(Policy):
             parts.append(labels_to_signed(batch["predicates"]))
         y0 = torch.cat(parts, dim=-1)
         per_element = self.objective.loss(self.backbone, y0, self.encode(batch))
-        weight = loss_weights(batch, per_element.shape, self.action_dim)
+        weight = loss_weights(batch, per_element, self.action_dim)
         loss = masked_mean(per_element, weight)
         info = {
             "loss": loss.item(),
@@ -220,7 +220,7 @@ class MultiTaskPolicy(Policy):
         cond = self.encode(batch)
         per_element = self.objective.loss(self.backbone, batch["action"], cond)
         action_loss = masked_mean(
-            per_element, loss_weights(batch, per_element.shape, self.action_dim)
+            per_element, loss_weights(batch, per_element, self.action_dim)
         )
         predicate_loss = predicate_bce(self.head(cond), batch)
         loss = action_loss + self.config.predicate_loss_weight * predicate_loss
