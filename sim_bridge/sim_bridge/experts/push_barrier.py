@@ -85,12 +85,11 @@ class PushBarrierExpert:
     def act(self, obs) -> np.ndarray:
         if self.env is None:
             raise RuntimeError("call reset(env) before act(obs)")
-        world = self.env.world
-        if self.skill == "open_barrier" and world.barrier_open:
+        if self.skill == "open_barrier" and self.env.world.barrier_open:
             self._queue.clear()  # pressed: stop heading for the button
-        pushing = self.skill is not None and self.skill.startswith("align_")
-        if pushing and not world.barrier_open and not world.through(self.skill[-1]):
-            self._queue.clear()  # closed in front of the block: go to the button at once
+        elif self.skill is not None and self.skill.startswith("align_"):
+            if self._gate_blocks(self.skill[-1]):
+                self._queue.clear()  # closed in front of the block: go to the button at once
         if not self._queue:
             self._decide()
         if self._queue:
@@ -110,12 +109,16 @@ class PushBarrierExpert:
         self.done = not pending  # a block knocked off its goal later makes it pending again
         if not pending:
             return None
-        # A closed barrier only stops a block that still has to pass it.
-        if not world.barrier_open and not world.through(pending[0]):
+        if self._gate_blocks(pending[0]):
             self.skill = "open_barrier"
             return None
         self.skill = f"align_{pending[0]}"
         return pending[0]
+
+    def _gate_blocks(self, block: str) -> bool:
+        """A closed barrier only stops a block that still has to pass it."""
+        world = self.env.world
+        return not world.barrier_open and not world.through(block)
 
     def _decide(self) -> None:
         block = self._choose_skill()
