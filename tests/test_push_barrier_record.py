@@ -152,3 +152,25 @@ def test_a_barrier_closed_early_sends_the_expert_back_and_is_cut_as_an_interrupt
     recoveries = LeRobotDataset(skills_dir / "open_barrier")
     assert recoveries.num_episodes == 2  # from the start, and from where it closed
     assert recoveries.episode(1)["source.frame_index"][0] == closed
+
+
+def test_a_lead_in_hands_its_last_state_to_the_expert_unrecorded():
+    """DAgger-style corrections: whatever drives the env first (here a fixed agent motion) is
+    not in the frames; the expert's episode starts from the state it left. None drops it."""
+    env = gym.make("PACTS/PushBarrier-v0")
+    options = {"barrier_open": True, "aligned": ["l"]}
+
+    def drift(env, obs):
+        for _ in range(12):
+            obs, _, _, _, info = env.step(np.array([300.0, 256.0], np.float32))
+        return obs, info
+
+    frames = demonstration(env, PushBarrierExpert(seed=SEED), seed=SEED, order=["t", "l"],
+                           reset_options=options, lead_in=drift)
+    start, _ = env.reset(seed=SEED, options=options)
+    assert frames is not None
+    assert not np.allclose(frames["observation.state"][0], start)  # the lead-in moved the agent
+    assert set(frames["skill_index"].reshape(-1)) == {SKILLS.index("align_t")}
+    assert frames["observation.predicates"][-1].all()
+    assert demonstration(env, PushBarrierExpert(seed=SEED), seed=SEED, reset_options=options,
+                         lead_in=lambda env, obs: None) is None

@@ -133,6 +133,64 @@ def test_pacts_train_cli_on_a_lerobot_dataset_then_resume(tmp_path):
     assert policy.predicate_names == ["(at left)", "(at right)"]
 
 
+def test_a_dataset_list_trains_on_all_episodes_and_refuses_unlike_features(tmp_path):
+    from pacts_core.training.config import RunConfig
+    from pacts_core.training.run import trainer_from_run
+
+    first = write_bimodal_dataset(tmp_path / "a", episodes=6)
+    second = write_bimodal_dataset(tmp_path / "b", episodes=4)
+    policy = {"horizon": 16, "backbone": {"kind": "transformer", "n_layer": 1, "n_emb": 32}}
+    run = RunConfig(dataset=[str(first), str(second)], output=str(tmp_path / "run"),
+                    policy=policy, train={"steps": 1, "batch_size": 4})
+    trainer = trainer_from_run(run)
+    frames = [len(e.state) for n in (6, 4) for e in bimodal_source(n).episodes]
+    assert len(trainer.dataset) == sum(frames)  # one window per frame of both datasets
+    assert trainer.metadata["skill"] == "reach"
+
+    renamed = tmp_path / "c"
+    source = bimodal_source(3)
+    features = {
+        "observation.state": {"dtype": "float32", "shape": [2], "names": ["u", "v"]},
+        "action": {"dtype": "float32", "shape": [2], "names": source.action_names},
+        "observation.predicates": {"dtype": "float32", "shape": [2],
+                                   "names": source.predicate_names},
+    }
+    with LeRobotWriter(renamed, fps=10, robot_type="synthetic", features=features) as writer:
+        episode = source.episodes[0]
+        writer.add_frames({"observation.state": episode.state, "action": episode.action,
+                           "observation.predicates": episode.predicates}, task="reach")
+        writer.save_episode()
+    run.dataset = [str(first), str(renamed)]
+    with pytest.raises(ValueError, match="differs .* in state_names"):
+        trainer_from_run(run)
+
+
+def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
+    from pacts_core.checkpoint import CheckpointError, read_checkpoint
+    from pacts_core.training.config import RunConfig
+    from pacts_core.training.run import trainer_from_run
+
+    dataset = str(write_bimodal_dataset(tmp_path / "data", episodes=6))
+    policy = {"horizon": 16, "backbone": {"kind": "transformer", "n_layer": 1, "n_emb": 32}}
+    train = {"steps": 2, "batch_size": 4}
+    first = trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "a"),
+                                       policy=policy, train=train))
+    first.fit()
+    saved = read_checkpoint(tmp_path / "a" / "last")["weights"]
+    tuned = trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "b"),
+                                       policy=policy, train=train))
+    tuned.load_weights(tmp_path / "a" / "last")
+    assert tuned.step == 0 and tuned.scheduler.last_epoch == 0  # a new schedule
+    for name, value in tuned.policy.state_dict().items():
+        torch.testing.assert_close(value, saved[name], msg=name)
+
+    wider = {**policy, "backbone": {**policy["backbone"], "n_emb": 64}}
+    other = trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "c"),
+                                       policy=wider, train=train))
+    with pytest.raises(CheckpointError, match="does not fit this run's policy config"):
+        other.load_weights(tmp_path / "a" / "last")
+
+
 def test_train_cli_names_bad_config_keys(tmp_path):
     result = subprocess.run(
         [

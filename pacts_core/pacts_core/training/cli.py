@@ -43,7 +43,12 @@ def run_train(args: argparse.Namespace) -> int:
     run = load_run_config(args.config, args.set)
     from pacts_core.training.run import trainer_from_run  # deferred: torch import is slow
 
+    if args.resume and run.init:
+        raise ValueError("--resume continues a run and init starts a new one from weights: "
+                         "pick one")
     trainer = trainer_from_run(run)
+    if run.init:
+        trainer.load_weights(run.init)
     if args.resume:
         for warning in trainer.resume(Path(run.output) / "last"):
             print(f"pacts train --resume: {warning}", file=sys.stderr)

@@ -48,8 +48,8 @@ class TrainConfig:
 class RunConfig:
     """One training run: which data, which approach, where to write (the `pacts train` file)."""
 
-    dataset: str = ""
-    """Path of a LeRobot v3 dataset."""
+    dataset: str | list[str] = ""
+    """Path of a LeRobot v3 dataset, or a list of them with the same features (concatenated)."""
     output: str = ""
     """Run directory (checkpoints/ and last/ go under it)."""
     approach: str = "pacts"
@@ -68,6 +68,8 @@ class RunConfig:
     """PolicyConfig fields; backbone and objective carry a 'kind' (unet|transformer, ddpm|cfm)."""
     train: TrainConfig = field(default_factory=TrainConfig)
     """Optimiser settings."""
+    init: str | None = None
+    """Checkpoint whose weights start this run (fine-tuning); optimiser and schedule start fresh."""
 
     def __post_init__(self):
         if isinstance(self.train, dict):
@@ -78,5 +80,9 @@ class RunConfig:
             )
         if not self.dataset:
             raise ValueError("RunConfig.dataset is required")
+        if isinstance(self.dataset, list) and not all(
+            isinstance(d, str) and d for d in self.dataset
+        ):
+            raise ValueError(f"RunConfig.dataset list must hold paths, got {self.dataset}")
         if not self.output:
             raise ValueError("RunConfig.output is required")

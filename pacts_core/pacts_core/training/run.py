@@ -1,5 +1,7 @@
 """Builds a Trainer from a RunConfig: dataset -> normalisers -> policy config -> trainer."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from pacts_core.data.episodes import EpisodeSource, load_episodes
@@ -45,11 +47,33 @@ def trainer_from_source(run: RunConfig, source: EpisodeSource) -> Trainer:
 def trainer_from_run(run: RunConfig) -> Trainer:
     from pacts_core.data.lerobot import LeRobotDataset  # deferred: pyarrow/av import is slow
 
-    source = load_episodes(
-        LeRobotDataset(run.dataset),
-        run.state_key,
-        run.action_key,
-        run.predicate_key if run.approach != "action_only" else None,
-        run.image_key,
+    paths = run.dataset if isinstance(run.dataset, list) else [run.dataset]
+    sources = [
+        load_episodes(
+            LeRobotDataset(path),
+            run.state_key,
+            run.action_key,
+            run.predicate_key if run.approach != "action_only" else None,
+            run.image_key,
+        )
+        for path in paths
+    ]
+    return trainer_from_source(run, concatenate_sources(sources, paths))
+
+
+def concatenate_sources(sources: list[EpisodeSource], paths: list[str]) -> EpisodeSource:
+    """One source of all episodes; the datasets must name their features alike."""
+    first = sources[0]
+    for source, path in zip(sources[1:], paths[1:], strict=True):
+        for field in ("state_names", "action_names", "predicate_names", "fps"):
+            if getattr(source, field) != getattr(first, field):
+                raise ValueError(
+                    f"dataset {path} differs from {paths[0]} in {field}: "
+                    f"{getattr(source, field)} against {getattr(first, field)}"
+                )
+    tasks = [t for s in sources for t in s.tasks]
+    return replace(
+        first,
+        episodes=[e for s in sources for e in s.episodes],
+        tasks=list(dict.fromkeys(tasks)),
     )
-    return trainer_from_source(run, source)

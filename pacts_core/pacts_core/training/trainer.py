@@ -16,6 +16,7 @@ from torch.optim.swa_utils import AveragedModel
 from tqdm import tqdm
 
 from pacts_core.checkpoint import (
+    CheckpointError,
     optimizer_from_flat,
     optimizer_to_flat,
     read_checkpoint,
@@ -159,6 +160,18 @@ class Trainer:
         self.step = int(meta["step"])
         torch.set_rng_state(tensors["rng.torch"])
         return warnings
+
+    def load_weights(self, path: str | Path) -> None:
+        """Starts model and EMA from a checkpoint's (EMA) weights; the run's step stays 0."""
+        data = read_checkpoint(path)
+        weights = {k: v.float() for k, v in data["weights"].items()}  # exports are float16
+        try:
+            self.policy.load_state_dict(weights)
+        except RuntimeError as exc:
+            raise CheckpointError(
+                f"init checkpoint {path} does not fit this run's policy config: {exc}"
+            ) from None
+        self.ema.module.load_state_dict(weights)
 
     def train_step(self) -> dict[str, float]:
         cfg = self.train_config

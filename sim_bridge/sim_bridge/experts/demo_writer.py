@@ -51,11 +51,13 @@ def write_demos(
     features: Callable[[object], dict],
     episode: Callable[[gym.Env, int], dict[str, np.ndarray] | None],
     env_kwargs: dict | None = None,
+    attempts_per_episode: int = MAX_ATTEMPTS_PER_EPISODE,
 ) -> Path:
     """Attempt k runs `episode(env, seed + k)`; its frames are written unless it returns None.
 
     features: the feature spec, from the unwrapped env.
     env_kwargs: passed to gym.make (e.g. a wider start distribution).
+    attempts_per_episode: give up once this many attempts per wanted episode have failed.
     """
     if int(episodes) != episodes or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes}")
@@ -69,7 +71,7 @@ def write_demos(
         writer = LeRobotWriter(out, fps=round(u.control_hz), robot_type=name, features=features(u))
         with writer, tqdm(total=episodes, desc=f"{name} demos", unit="episode") as bar:
             while writer.num_episodes < episodes:
-                if attempts >= MAX_ATTEMPTS_PER_EPISODE * episodes:
+                if attempts >= attempts_per_episode * episodes:
                     raise RuntimeError(
                         f"only {writer.num_episodes} of {attempts} expert episodes succeeded"
                     )

@@ -8,6 +8,7 @@ in a private copy of the world). Commanded targets form one continuous path that
 """
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -261,6 +262,8 @@ def demonstration(
     order: list[str] | None = None,
     close_barrier_late: bool = False,
     close_barrier_early_after: int | None = None,
+    reset_options: dict | None = None,
+    lead_in: Callable | None = None,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
@@ -270,8 +273,16 @@ def demonstration(
     goes on aligning, since only a block still to pass needs the barrier open.
     `close_barrier_early_after`: close it once that many steps of aligning have passed, with the
     block being aligned still on the start side (and none in the gap); the expert then goes
-    back to the button."""
-    obs, info = env.reset(seed=seed)
+    back to the button. `reset_options` go to env.reset. `lead_in(env, obs)` drives the env
+    first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
+    drop the episode: a learned policy there gives DAgger-style corrections from the states
+    that policy reaches."""
+    obs, info = env.reset(seed=seed, options=reset_options)
+    if lead_in is not None:
+        handed_over = lead_in(env, obs)
+        if handed_over is None:
+            return None
+        obs, info = handed_over
     u = env.unwrapped
     expert.reset(env, order=order)
     pixels = isinstance(obs, dict)

@@ -1,0 +1,105 @@
+"""DAgger-style corrections for a learned PushBarrier align skill.
+
+From the skill's evaluation starts (barrier open, agent at random, the other block aligned
+with probability 1/2) the learned skill runs for a random number of steps, unrecorded; then the
+scripted expert takes over from wherever the skill left the scene and finishes the task. Only
+the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
+`pacts segment` cuts like any other: the align segments then start from states the learned
+skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
+gap), which is what DAgger adds to behaviour cloning. Attempts where the skill already
+succeeded, or the expert fails, are skipped.
+
+    .venv/bin/python -P scripts/record_corrections.py models/push_barrier/align_t \
+        --out runs/corrections --episodes 150 --seed 30000
+"""
+
+import argparse
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
+from pacts_core.inference import load_policy
+from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
+from sim_bridge.experts.demo_writer import demo_features, write_demos
+from sim_bridge.experts.push_barrier import (
+    SKILLS,
+    TASK,
+    PushBarrierExpert,
+    demonstration,
+)
+
+EPISODE_STEPS = 1400  # the longest lead-in, then twice what the expert needs for both blocks
+ATTEMPTS_PER_EPISODE = 5  # many lead-ins succeed alone or leave a scene the expert cannot mend
+
+
+def skill_starts(block: str, seed: int) -> dict:
+    """The reset options of scripts/eval_skills.py's align starts, drawn the same way."""
+    rng = np.random.default_rng(seed)
+    return {"barrier_open": True,
+            "aligned": [b for b in BLOCK_NAMES if b != block and rng.random() < 0.5]}
+
+
+class LeadIn:
+    """Runs the learned skill in receding horizon for a seeded number of steps."""
+
+    def __init__(self, policy, block: str, steps: tuple[int, int], execute_steps: int):
+        self.policy = policy
+        self.block = block
+        self.steps = steps
+        self.execute_steps = execute_steps
+
+    def __call__(self, env, obs, seed: int):
+        u = env.unwrapped
+        steps = int(np.random.default_rng(seed).integers(self.steps[0], self.steps[1] + 1))
+        history = deque([obs] * self.policy.n_obs_steps, maxlen=self.policy.n_obs_steps)
+        done = 0
+        while done < steps:
+            actions, _ = self.policy.sample(np.stack(history), seed=seed * 100_003 + done)
+            for action in actions[: min(self.execute_steps, steps - done)]:
+                obs, _, _, _, info = env.step(action)
+                history.append(obs)
+                done += 1
+                if info["predicates"][u.predicate_names.index(f"(aligned {self.block})")]:
+                    return None  # the skill did it alone: nothing to correct
+        return obs, info
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("skill", type=Path, help="checkpoint folder of align_t or align_l")
+    parser.add_argument("--out", type=Path, required=True, help="new dataset folder")
+    parser.add_argument("--episodes", type=int, default=150)
+    parser.add_argument("--seed", type=int, default=30_000)
+    parser.add_argument("--lead-in", type=int, nargs=2, default=(40, 600), metavar=("MIN", "MAX"),
+                        help="steps of the learned skill before the expert takes over")
+    parser.add_argument("--execute-steps", type=int, default=8)
+    args = parser.parse_args()
+    policy = load_policy(args.skill, compile="trace")
+    if policy.skill not in SKILLS[1:]:
+        parser.error(f"{args.skill} holds skill {policy.skill!r}; corrections need one of "
+                     f"{list(SKILLS[1:])}")
+    if not 1 <= args.lead_in[0] <= args.lead_in[1]:
+        parser.error(f"--lead-in must be 1 <= MIN <= MAX, got {args.lead_in}")
+    block = policy.skill[-1]
+    lead_in = LeadIn(policy, block, tuple(args.lead_in), args.execute_steps)
+    order = [block] + [b for b in BLOCK_NAMES if b != block]
+    skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
+    write_demos(
+        args.out, env_id="PACTS/PushBarrier-v0", name="push_barrier", task=TASK,
+        episodes=args.episodes, seed=args.seed, camera=False,
+        features=lambda u: demo_features(u, "observation.predicates", False, skill_index),
+        episode=lambda env, s: demonstration(
+            env, PushBarrierExpert(seed=s), seed=s, order=order,
+            reset_options=skill_starts(block, s),
+            lead_in=lambda env, obs: lead_in(env, obs, s),
+        ),
+        env_kwargs={"max_episode_steps": EPISODE_STEPS},
+        attempts_per_episode=ATTEMPTS_PER_EPISODE,
+    )
+    print(f"corrections: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
