@@ -1,0 +1,47 @@
+"""scripts/record_corrections.py with the shipped align_t: the expert's episode starts where the
+learned skill's lead-in left the scene, segments into align_t, and a non-align skill is refused."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from pacts_core.data.lerobot import LeRobotDataset
+
+REPO = Path(__file__).resolve().parents[1]
+SCRIPT = REPO / "scripts" / "record_corrections.py"
+MODELS = REPO / "models" / "push_barrier"
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-P", str(SCRIPT), *map(str, args)],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)
+
+
+def test_corrections_start_from_the_lead_ins_state(tmp_path):
+    import gymnasium as gym
+    import sim_bridge.envs  # noqa: F401
+    from sim_bridge.experts.push_barrier import SKILLS
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    from record_corrections import skill_starts
+
+    out = tmp_path / "corrections"
+    result = run(MODELS / "align_t", "--out", out, "--episodes", "1", "--seed", "30001",
+                 "--lead-in", "24", "24")
+    assert result.returncode == 0, result.stderr
+    ds = LeRobotDataset(out)
+    assert ds.num_episodes == 1
+    episode = ds.episode(0)
+    env = gym.make("PACTS/PushBarrier-v0")
+    reset_state, _ = env.reset(seed=30001, options=skill_starts("t", 30001))
+    first = episode["observation.state"][0]
+    assert np.linalg.norm(first[:2] - reset_state[:2]) > 5.0  # 24 steps of the skill moved it
+    assert episode["skill_index"].reshape(-1)[0] == SKILLS.index("align_t")
+    assert episode["observation.predicates"][-1].all()
+
+
+def test_a_skill_that_is_not_an_align_is_refused(tmp_path):
+    result = run(MODELS / "open_barrier", "--out", tmp_path / "x", "--episodes", "1")
+    assert result.returncode == 2 and "corrections need one of" in result.stderr
+    assert not (tmp_path / "x").exists()
