@@ -177,9 +177,16 @@ def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
                                        policy=policy, train=train))
     first.fit()
     saved = read_checkpoint(tmp_path / "a" / "last")["weights"]
-    tuned = trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "b"),
-                                       policy=policy, train=train))
+    more = str(write_bimodal_dataset(tmp_path / "more", episodes=12))
+    tuned = trainer_from_run(RunConfig(dataset=[dataset, more], output=str(tmp_path / "b"),
+                                       policy=policy, train=train, init=str(tmp_path / "a/last")))
     tuned.load_weights(tmp_path / "a" / "last")
+    for key in ("state", "action"):  # the scale the weights know, not a refit to the new data
+        torch.testing.assert_close(tuned.normalizers[key].low, first.normalizers[key].low)
+        torch.testing.assert_close(tuned.normalizers[key].high, first.normalizers[key].high)
+    union = [e.state for n in (6, 12) for e in bimodal_source(n).episodes]
+    refit = MinMaxNormalizer.fit(np.concatenate(union))
+    assert not torch.equal(refit.low, first.normalizers["state"].low)  # the check can fail
     assert tuned.step == 0 and tuned.scheduler.last_epoch == 0  # a new schedule
     for name, value in tuned.policy.state_dict().items():
         torch.testing.assert_close(value, saved[name], msg=name)

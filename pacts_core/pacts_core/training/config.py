@@ -69,7 +69,7 @@ class RunConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
     """Optimiser settings."""
     init: str | None = None
-    """Checkpoint whose weights start this run (fine-tuning); optimiser and schedule start fresh."""
+    """Checkpoint whose weights and normalisers start a fine-tune (step 0, a new optimiser)."""
 
     def __post_init__(self):
         if isinstance(self.train, dict):

@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from pacts_core.checkpoint import read_checkpoint
 from pacts_core.data.episodes import EpisodeSource, load_episodes
 from pacts_core.data.normalize import MinMaxNormalizer
 from pacts_core.data.windows import WindowDataset
@@ -12,7 +13,10 @@ from pacts_core.training.config import RunConfig
 from pacts_core.training.trainer import Trainer
 
 
-def trainer_from_source(run: RunConfig, source: EpisodeSource) -> Trainer:
+def trainer_from_source(
+    run: RunConfig, source: EpisodeSource, normalizers: dict[str, MinMaxNormalizer] | None = None
+) -> Trainer:
+    """`normalizers` (state, action) default to a fit on the source's episodes."""
     policy_fields = {**run.policy, "approach": run.approach}
     observation = dict(policy_fields.get("observation", {}))
     observation["state_dim"] = source.episodes[0].state.shape[1]
@@ -22,7 +26,7 @@ def trainer_from_source(run: RunConfig, source: EpisodeSource) -> Trainer:
     policy_fields["action_dim"] = source.episodes[0].action.shape[1]
     policy_fields["predicate_names"] = source.predicate_names
     config = PolicyConfig.from_dict(policy_fields)
-    normalizers = {
+    normalizers = normalizers or {
         "state": MinMaxNormalizer.fit(np.concatenate([e.state for e in source.episodes])),
         "action": MinMaxNormalizer.fit(np.concatenate([e.action for e in source.episodes])),
     }
@@ -58,7 +62,14 @@ def trainer_from_run(run: RunConfig) -> Trainer:
         )
         for path in paths
     ]
-    return trainer_from_source(run, concatenate_sources(sources, paths))
+    # A fine-tune keeps the scale its weights were trained on, even where new data goes beyond.
+    normalizers = init_normalizers(run.init) if run.init else None
+    return trainer_from_source(run, concatenate_sources(sources, paths), normalizers)
+
+
+def init_normalizers(path: str) -> dict[str, MinMaxNormalizer]:
+    tensors = read_checkpoint(path)["normalizers"]
+    return {key: MinMaxNormalizer.from_state_dict(tensors, key) for key in ("state", "action")}
 
 
 def concatenate_sources(sources: list[EpisodeSource], paths: list[str]) -> EpisodeSource:
