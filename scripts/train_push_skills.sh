@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The PushBarrier skills' recipe: demonstrations -> toolkit segmentation -> one PACTS model per
-# skill -> a DAgger-style round of corrections for align_t -> float16 export into
-# models/push_barrier/. The shipped align skills were trained in stages to this recipe
-# (models/push_barrier/MODEL_CARD.md); this runs it in one go.
+# skill -> float16 export into models/push_barrier/. The shipped align skills were trained in
+# stages to this recipe (models/push_barrier/MODEL_CARD.md); this runs it in one go.
 #   bash scripts/train_push_skills.sh [work_dir] [align_steps] [open_steps]
 # The demonstrations close the barrier late in half the episodes (both blocks through) and in
 # front of the block being aligned in half (the expert presses the button again), so the align
@@ -24,21 +23,5 @@ for skill in open_barrier align_t align_l; do
   [ "$skill" = open_barrier ] && steps=$OPEN_STEPS
   $P train --config configs/push_barrier/skill.yaml \
     --set dataset="$W/skills/$skill" output="$W/runs/$skill" skill="$skill" train.steps="$steps"
-  [ "$skill" = align_t ] || $P export "$W/runs/$skill/last" "models/push_barrier/$skill"
+  $P export "$W/runs/$skill/last" "models/push_barrier/$skill"
 done
-# One DAgger-style round for align_t: the expert takes over from the states the trained skill
-# reaches (two processes, one per core), then the skill is fine-tuned on both datasets.
-for seed in 30000 40000; do
-  [ -d "$W/corrections_$seed" ] || .venv/bin/python -P scripts/record_corrections.py \
-    "$W/runs/align_t/last" --out "$W/corrections_$seed" --episodes 130 --seed "$seed" &
-done
-wait
-for seed in 30000 40000; do
-  [ -d "$W/corrections_skills_$seed" ] || $P segment "$W/corrections_$seed" --pddl pddl/push_barrier \
-    --from-oracle observation.predicates --output-dir "$W/corrections_skills_$seed" --min-hold 1
-done
-$P train --config configs/push_barrier/skill.yaml --set \
-  "dataset=[$W/skills/align_t, $W/corrections_skills_30000/align_t, $W/corrections_skills_40000/align_t]" \
-  init="$W/runs/align_t/last" output="$W/runs/align_t_corrected" skill=align_t \
-  train.steps=8000 train.lr=3.0e-4
-$P export "$W/runs/align_t_corrected/last" models/push_barrier/align_t
