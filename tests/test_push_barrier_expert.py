@@ -112,3 +112,23 @@ def test_a_push_whose_block_moves_before_the_agent_does_is_skipped_not_a_crash()
     env = gym.make("PACTS/PushBarrier-v0")
     record = rollout(env, PushBarrierExpert(seed=2130), 2130)
     assert record["success"]
+
+
+def test_fixed_candidates_give_one_push_per_state_whatever_the_seed():
+    from sim_bridge.experts.push_barrier_planner import PushPlanner
+
+    env = gym.make("PACTS/PushBarrier-v0")
+    env.reset(seed=4, options={"barrier_open": True})
+    u = env.unwrapped
+    goal, start = u.layout.goal_poses["t"], u.world.agent_position.copy()
+
+    def first_targets(seed, fixed):
+        config = PushPlannerConfig(fixed_candidates=fixed)
+        plan = PushPlanner(u.layout, config, seed=seed).plan(u.world, "t", goal, start)
+        return np.array(plan.targets)
+
+    same = [first_targets(seed, fixed=True) for seed in (1, 2)]
+    assert same[0].shape == same[1].shape
+    np.testing.assert_array_equal(same[0], same[1])
+    drawn = [first_targets(seed, fixed=False) for seed in (1, 2)]  # the check can fail
+    assert drawn[0].shape != drawn[1].shape or not np.array_equal(drawn[0], drawn[1])

@@ -45,6 +45,7 @@ class PushPlannerConfig:
     hold_steps: int = 2  # control steps the target rests after a push (the agent catches up)
     disturb_weight: float = 3.0  # penalty per px that the other block is moved
     give_up_steps: int = 2  # a candidate's simulation stops after this many steps without gain
+    fixed_candidates: bool = False  # the same candidate draws at every decision: one push per state
 
     def __post_init__(self):
         for name in ("candidates", "finalists", "rounds", "hold_steps", "give_up_steps"):
@@ -229,8 +230,9 @@ class PushPlanner:
         obstacles = self.obstacles(world)
         lead = self._leave(world, obstacles, start, escape_normal_local, last_block)
         best = None
+        rng = np.random.default_rng(0) if cfg.fixed_candidates else self.rng
         for _ in range(cfg.rounds):
-            candidates = self._sample(world, name, pose, state, goal, start, current, longest)
+            candidates = self._sample(world, name, pose, state, goal, start, current, longest, rng)
             candidates.sort(key=lambda c: c.score)
             for cand in candidates[: cfg.finalists]:
                 targets = self._route(name, obstacles, lead, cand) + cand.push
@@ -245,9 +247,11 @@ class PushPlanner:
                 break
         return None if best is None else best[1]
 
-    def _sample(self, world, name, pose, state, goal, start, current, longest) -> list[_Candidate]:
+    def _sample(
+        self, world, name, pose, state, goal, start, current, longest, rng
+    ) -> list[_Candidate]:
         """Pushes simulated from rest; each is cut at the step where its score is best."""
-        cfg, lay, rng, scout = self.config, self.layout, self.rng, self.scout
+        cfg, lay, scout = self.config, self.layout, self.scout
         starts, vectors, normals = self.edges[name]
         weights = np.linalg.norm(vectors, axis=1)
         rot = _rotation(pose[2])
