@@ -276,6 +276,12 @@ def test_a_barrier_closed_in_front_of_the_block_cuts_an_interrupted_attempt(push
         Segment("open_barrier", 0, 7, 10),
         Segment("align_t", 0, 10, 14),
     ]
+    # Keeping only the first 2 closed frames ends the attempt at frame 8.
+    assert find_segments(labels, 0, skills, push_domain, interruption_frames=2)[1] == Segment(
+        "align_t", 0, 3, 8, interruption=7
+    )
+    with pytest.raises(ValueError, match="interruption_frames must be >= 1"):
+        find_segments(labels, 0, skills, push_domain, interruption_frames=0)
 
 
 def test_a_barrier_closed_behind_the_block_leaves_the_segment_whole(push_domain):

@@ -22,6 +22,7 @@ from pacts_core.toolkit.labels import (
 )
 from pacts_core.toolkit.predicates import GroundDomain, SkillEffects
 from pacts_core.toolkit.segment import (
+    INTERRUPTION_FRAMES,
     Labelling,
     label_episodes,
     write_labelled_dataset,
@@ -51,6 +52,12 @@ def _common(parser: argparse.ArgumentParser) -> None:
         "default: every ground action of the domain, named like pack_red",
     )
     parser.add_argument("--min-hold", type=int, default=1, help="steps effects must hold")
+    parser.add_argument(
+        "--interruption-frames",
+        type=int,
+        default=INTERRUPTION_FRAMES,
+        help="frames of an interruption an interrupted attempt keeps (docs/toolkit.md)",
+    )
     parser.add_argument("--labels-feature", default=LABELS_FEATURE)
     parser.add_argument("--video-codec", default="libx264", help="codec of re-encoded videos")
     parser.add_argument("--video-crf", type=int, default=23)
@@ -143,7 +150,9 @@ def _label(args) -> int:
     domain, ds = _domain(args), LeRobotDataset(args.dataset)
     annotation = _annotation(args, ds, domain)
     skills = _skills(args, domain) if args.skills else None
-    labelling = label_episodes(ds, domain, annotation, skills, args.min_hold)
+    labelling = label_episodes(
+        ds, domain, annotation, skills, args.min_hold, args.interruption_frames
+    )
     _summary(ds, labelling)
     if args.keyframes_out:
         save_annotation(annotation, args.keyframes_out, f"keyframes of {args.dataset}")
@@ -179,7 +188,9 @@ def _label(args) -> int:
 def _segment(args) -> int:
     domain, ds = _domain(args), LeRobotDataset(args.dataset)
     skills = _skills(args, domain)
-    labelling = label_episodes(ds, domain, _annotation(args, ds, domain), skills, args.min_hold)
+    labelling = label_episodes(
+        ds, domain, _annotation(args, ds, domain), skills, args.min_hold, args.interruption_frames
+    )
     _summary(ds, labelling)
     video = _video(args)
     roots = write_skill_datasets(

@@ -87,10 +87,13 @@ def find_segments(
     skills: dict[str, SkillEffects],
     domain: GroundDomain,
     min_hold: int = 1,
+    interruption_frames: int = INTERRUPTION_FRAMES,
 ) -> list[Segment]:
     """The skill segments of one episode, in time order, from its dense labels [T, J]."""
     if min_hold < 1:
         raise ValueError(f"min_hold must be >= 1, got {min_hold}")
+    if interruption_frames < 1:
+        raise ValueError(f"interruption_frames must be >= 1, got {interruption_frames}")
     ends = {}
     for skill, effects in skills.items():
         step = completion_step(effects_hold(labels, effects, domain), min_hold)
@@ -107,7 +110,9 @@ def find_segments(
     segments, start = [], 0
     for skill in order:
         segment = Segment(skill=skill, episode=episode, start=start, end=ends[skill])
-        segments.extend(split_interruptions(segment, labels, skills, domain, min_hold))
+        segments.extend(
+            split_interruptions(segment, labels, skills, domain, min_hold, interruption_frames)
+        )
         start = ends[skill]
     return segments
 
@@ -118,9 +123,10 @@ def split_interruptions(
     skills: dict[str, SkillEffects],
     domain: GroundDomain,
     min_hold: int = 1,
+    interruption_frames: int = INTERRUPTION_FRAMES,
 ) -> list[Segment]:
     """The segment, or its interrupted attempts, recovering segments and the final attempt. An
-    attempt keeps up to INTERRUPTION_FRAMES frames from the interruption on (never the frame
+    attempt keeps up to `interruption_frames` frames from the interruption on (never the frame
     where the preconditions hold again): they show it, so the beliefs can learn it."""
     own = skills[segment.skill]
     ok = requirements_hold(labels, own, domain)
@@ -149,9 +155,9 @@ def split_interruptions(
     episode = segment.episode
     rest = Segment(segment.skill, episode, r, e)
     return [
-        Segment(segment.skill, episode, s, min(c + INTERRUPTION_FRAMES, r) - 1, interruption=c),
+        Segment(segment.skill, episode, s, min(c + interruption_frames, r) - 1, interruption=c),
         Segment(recovering[0], episode, c, r),
-        *split_interruptions(rest, labels, skills, domain, min_hold),
+        *split_interruptions(rest, labels, skills, domain, min_hold, interruption_frames),
     ]
 
 
@@ -178,6 +184,7 @@ def label_episodes(
     annotation: Annotation,
     skills: dict[str, SkillEffects] | None = None,
     min_hold: int = 1,
+    interruption_frames: int = INTERRUPTION_FRAMES,
 ) -> Labelling:
     """Check the annotation against the dataset, forward-fill it, and segment if skills given."""
     annotation.check_dataset([int(n) for n in ds.episodes["length"]])
@@ -186,7 +193,9 @@ def label_episodes(
         length = int(ds.episodes["length"].iloc[episode])
         labels[episode] = dense_labels(keyframes, length, domain)
         if skills is not None:
-            segments[episode] = find_segments(labels[episode], episode, skills, domain, min_hold)
+            segments[episode] = find_segments(
+                labels[episode], episode, skills, domain, min_hold, interruption_frames
+            )
     return Labelling(labels=labels, segments=segments)
 
 
