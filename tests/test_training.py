@@ -180,7 +180,6 @@ def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
     more = str(write_bimodal_dataset(tmp_path / "more", episodes=12))
     tuned = trainer_from_run(RunConfig(dataset=[dataset, more], output=str(tmp_path / "b"),
                                        policy=policy, train=train, init=str(tmp_path / "a/last")))
-    tuned.load_weights(tmp_path / "a" / "last")
     for key in ("state", "action"):  # the scale the weights know, not a refit to the new data
         torch.testing.assert_close(tuned.normalizers[key].low, first.normalizers[key].low)
         torch.testing.assert_close(tuned.normalizers[key].high, first.normalizers[key].high)
@@ -192,10 +191,9 @@ def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
         torch.testing.assert_close(value, saved[name], msg=name)
 
     wider = {**policy, "backbone": {**policy["backbone"], "n_emb": 64}}
-    other = trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "c"),
-                                       policy=wider, train=train))
     with pytest.raises(CheckpointError, match="does not fit this run's policy config"):
-        other.load_weights(tmp_path / "a" / "last")
+        trainer_from_run(RunConfig(dataset=dataset, output=str(tmp_path / "c"), policy=wider,
+                                   train=train, init=str(tmp_path / "a" / "last")))
 
 
 def test_train_cli_names_bad_config_keys(tmp_path):

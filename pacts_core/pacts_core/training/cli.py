@@ -47,8 +47,6 @@ def run_train(args: argparse.Namespace) -> int:
         raise ValueError("--resume continues a run and init starts a new one from weights: "
                          "pick one")
     trainer = trainer_from_run(run)
-    if run.init:
-        trainer.load_weights(run.init)
     if args.resume:
         for warning in trainer.resume(Path(run.output) / "last"):
             print(f"pacts train --resume: {warning}", file=sys.stderr)

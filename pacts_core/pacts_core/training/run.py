@@ -62,14 +62,18 @@ def trainer_from_run(run: RunConfig) -> Trainer:
         )
         for path in paths
     ]
+    source = concatenate_sources(sources, paths)
+    if not run.init:
+        return trainer_from_source(run, source)
+    init = read_checkpoint(run.init)
     # A fine-tune keeps the scale its weights were trained on, even where new data goes beyond.
-    normalizers = init_normalizers(run.init) if run.init else None
-    return trainer_from_source(run, concatenate_sources(sources, paths), normalizers)
-
-
-def init_normalizers(path: str) -> dict[str, MinMaxNormalizer]:
-    tensors = read_checkpoint(path)["normalizers"]
-    return {key: MinMaxNormalizer.from_state_dict(tensors, key) for key in ("state", "action")}
+    normalizers = {
+        key: MinMaxNormalizer.from_state_dict(init["normalizers"], key)
+        for key in ("state", "action")
+    }
+    trainer = trainer_from_source(run, source, normalizers)
+    trainer.load_weights(init["weights"], run.init)
+    return trainer
 
 
 def concatenate_sources(sources: list[EpisodeSource], paths: list[str]) -> EpisodeSource:

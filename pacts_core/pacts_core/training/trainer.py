@@ -161,15 +161,15 @@ class Trainer:
         torch.set_rng_state(tensors["rng.torch"])
         return warnings
 
-    def load_weights(self, path: str | Path) -> None:
-        """Starts model and EMA from a checkpoint's (EMA) weights; the run's step stays 0."""
-        data = read_checkpoint(path)
-        weights = {k: v.float() for k, v in data["weights"].items()}  # exports are float16
+    def load_weights(self, weights: dict[str, torch.Tensor], origin: str | Path) -> None:
+        """Starts model and EMA from a checkpoint's (EMA) `weights`, read from `origin`; the
+        run's step stays 0."""
+        weights = {k: v.float() for k, v in weights.items()}  # exports are float16
         try:
             self.policy.load_state_dict(weights)
         except RuntimeError as exc:
             raise CheckpointError(
-                f"init checkpoint {path} does not fit this run's policy config: {exc}"
+                f"init checkpoint {origin} does not fit this run's policy config: {exc}"
             ) from None
         self.ema.module.load_state_dict(weights)
 
