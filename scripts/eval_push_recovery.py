@@ -20,6 +20,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 from pacts_core.inference import load_policy
+from sim_bridge.envs.push_barrier import align_start_options
 from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -32,9 +33,7 @@ def recovery_chain(env, policies, seed: int, close_at: int, max_steps: int,
     names = list(env.unwrapped.predicate_names)
     barrier, through, aligned = (names.index(a) for a in
                                  ("(barrier_open)", "(through t)", "(aligned t)"))
-    rng = np.random.default_rng(seed)  # the align_t starts of scripts/eval_skills.py
-    obs, info = env.reset(seed=seed, options={
-        "barrier_open": True, "aligned": ["l"] if rng.random() < 0.5 else []})
+    obs, info = env.reset(seed=seed, options=align_start_options("t", seed))
     history = deque([obs] * 2, maxlen=2)
     row = {"seed": seed, "closed": False, "seen_at": None, "reopened": []}
     skill, run, steps = "align_t", 0, 0

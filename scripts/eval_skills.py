@@ -22,18 +22,20 @@ mid-chunk, and the rest of that chunk's beliefs are stale.
 
 import argparse
 import json
+from functools import partial
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
 from pacts_core.inference import load_policy
+from sim_bridge.envs.push_barrier import align_start_options
+from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
 COLORS = ("red", "green", "blue", "yellow")
-BLOCKS = ("t", "l")
 
 
 def cube_skills():
@@ -49,16 +51,10 @@ def cube_skills():
 
 
 def push_skills():
-    def starts(block):
-        def options(seed: int) -> dict:
-            rng = np.random.default_rng(seed)
-            return {"barrier_open": True,
-                    "aligned": [b for b in BLOCKS if b != block and rng.random() < 0.5]}
-        return options
-
     skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
-    for b in BLOCKS:
-        skills[f"align_{b}"] = ({f"(through {b})": True, f"(aligned {b})": True}, starts(b))
+    for b in BLOCK_NAMES:
+        skills[f"align_{b}"] = ({f"(through {b})": True, f"(aligned {b})": True},
+                                partial(align_start_options, b))
     return skills
 
 

@@ -1,9 +1,9 @@
 """DAgger-style corrections for a learned PushBarrier align skill.
 
-From the skill's evaluation starts (barrier open, agent at random, the other block aligned
-with probability 1/2) the learned skill runs for a random number of steps, unrecorded; then the
-scripted expert takes over from wherever the skill left the scene and finishes the task. Only
-the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
+From the skill's evaluation starts (`align_start_options`: barrier open, agent at random, the
+other block aligned with probability 1/2) the learned skill runs for a random number of steps,
+unrecorded; then the scripted expert takes over from wherever the skill left the scene and
+finishes the task. Only the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
 `pacts segment` cuts like any other: the align segments then start from states the learned
 skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
 gap), which is what DAgger adds to behaviour cloning. Attempts where the skill already
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.inference import load_policy
+from sim_bridge.envs.push_barrier import align_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import demo_features, write_demos
 from sim_bridge.experts.push_barrier import (
@@ -31,13 +32,6 @@ from sim_bridge.experts.push_barrier import (
 
 EPISODE_STEPS = 1400  # the longest lead-in, then twice what the expert needs for both blocks
 ATTEMPTS_PER_EPISODE = 5  # many lead-ins succeed alone or leave a scene the expert cannot mend
-
-
-def skill_starts(block: str, seed: int) -> dict:
-    """The reset options of scripts/eval_skills.py's align starts, drawn the same way."""
-    rng = np.random.default_rng(seed)
-    return {"barrier_open": True,
-            "aligned": [b for b in BLOCK_NAMES if b != block and rng.random() < 0.5]}
 
 
 class LeadIn:
@@ -91,7 +85,7 @@ def main() -> int:
         features=lambda u: demo_features(u, "observation.predicates", False, skill_index),
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s), seed=s, order=order,
-            reset_options=skill_starts(block, s),
+            reset_options=align_start_options(block, s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
         ),
         env_kwargs={"max_episode_steps": EPISODE_STEPS},

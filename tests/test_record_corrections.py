@@ -21,10 +21,8 @@ def run(*args):
 def test_corrections_start_from_the_lead_ins_state(tmp_path):
     import gymnasium as gym
     import sim_bridge.envs  # noqa: F401
+    from sim_bridge.envs.push_barrier import align_start_options
     from sim_bridge.experts.push_barrier import SKILLS
-
-    sys.path.insert(0, str(REPO / "scripts"))
-    from record_corrections import skill_starts
 
     out = tmp_path / "corrections"
     result = run(MODELS / "align_t", "--out", out, "--episodes", "1", "--seed", "30001",
@@ -34,7 +32,7 @@ def test_corrections_start_from_the_lead_ins_state(tmp_path):
     assert ds.num_episodes == 1
     episode = ds.episode(0)
     env = gym.make("PACTS/PushBarrier-v0")
-    reset_state, _ = env.reset(seed=30001, options=skill_starts("t", 30001))
+    reset_state, _ = env.reset(seed=30001, options=align_start_options("t", 30001))
     first = episode["observation.state"][0]
     assert np.linalg.norm(first[:2] - reset_state[:2]) > 5.0  # 24 steps of the skill moved it
     assert episode["skill_index"].reshape(-1)[0] == SKILLS.index("align_t")

@@ -27,6 +27,16 @@ CLEARANCE = 32.0  # px between blocks placed by reset or nudge: room for the age
 PLACEMENT_TRIES = 200
 
 
+def align_start_options(block: str, seed: int) -> dict:
+    """Reset options of a seeded align_<block> start: the barrier open and the other block
+    aligned with probability 1/2 (the skill evaluation's starts)."""
+    if block not in BLOCK_NAMES:
+        raise ValueError(f"unknown block {block!r}; known: {list(BLOCK_NAMES)}")
+    rng = np.random.default_rng(seed)
+    return {"barrier_open": True,
+            "aligned": [b for b in BLOCK_NAMES if b != block and rng.random() < 0.5]}
+
+
 class PushBarrierEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
