@@ -3,11 +3,11 @@
 From the skill's evaluation starts (`align_start_options`: barrier open, agent at random, the
 other block aligned with probability 1/2) the learned skill runs for a random number of steps,
 unrecorded; then the scripted expert takes over from wherever the skill left the scene and
-finishes the task. Only the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
-`pacts segment` cuts like any other: the align segments then start from states the learned
-skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
-gap), which is what DAgger adds to behaviour cloning. Attempts where the skill already
-succeeded, or the expert fails, are skipped.
+finishes the task. Only the expert's frames are written, as monolithic demonstrations (a LeRobot
+v3 dataset) that `pacts segment` cuts like any other: the align segments then start from states
+the learned skill reaches and the expert never does on its own (a block pushed past its goal,
+stuck in the gap), which is what DAgger adds to behaviour cloning. Attempts where the skill
+already succeeded, or the expert fails, are skipped.
 
     .venv/bin/python -P scripts/record_corrections.py models/push_barrier/align_t \
         --out runs/corrections --episodes 150 --seed 30000
