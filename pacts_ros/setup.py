@@ -21,15 +21,21 @@ setup(
     zip_safe=True,
     maintainer="PACTS team",
     maintainer_email="pacts@example.com",
-    description="ROS 2 nodes, launch files, the pacts-ros CLI and the rclpy-free DDS transport.",
+    description="ROS 2 nodes, launch files, the component container and the pacts-ros CLI.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "pacts-ros = pacts_ros.cli:main",
             "skill_node = pacts_ros.nodes.skill_node:main",
             "planner_node = pacts_ros.nodes.planner_node:main",
+            "component_container = pacts_ros.nodes.component_container:main",
             "pacts-demo = pacts_ros.demo:main",
         ],
         "pacts.commands": ["compose-eval = pacts_ros.compose_eval:register"],
+        # Nodes a component_container can load, as <package>::<name>.
+        "rclpy_components": [
+            "SkillNode = pacts_ros.nodes.skill_node:SkillNode",
+            "PlannerNode = pacts_ros.nodes.planner_node:PlannerNode",
+        ],
     },
 )

@@ -21,12 +21,13 @@ if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ -n "$(find pacts_
   # (pacts_core/, pacts_ros/, sim_bridge/) never shadow the packages when run from the root.
   .venv/bin/python -m pip install -q --no-deps --config-settings editable_mode=compat \
     -e ./pacts_core -e ./sim_bridge -e ./pacts_ros
-  rm -f .venv/.pacts-interfaces  # new ROS wheels: rebuild the interfaces against them
   touch "$stamp"
 fi
 
 ifstamp=.venv/.pacts-interfaces
-if [ ! -f "$ifstamp" ] || [ -n "$(find pacts_interfaces -newer "$ifstamp" -type f)" ]; then
+# Rebuilt when an interface file changes, or the wheels it builds against (requirements.txt).
+if [ ! -f "$ifstamp" ] || [ requirements.txt -nt "$ifstamp" ] \
+    || [ -n "$(find pacts_interfaces -newer "$ifstamp" -type f)" ]; then
   echo "building pacts_interfaces with rosidl (about a minute on 2 cores)..."
   build=build/pacts_interfaces
   rm -rf "$build" && mkdir -p "$build"

@@ -19,5 +19,6 @@ setup(
     entry_points={
         "console_scripts": ["sim_bridge_node = sim_bridge.bridge_node:main"],
         "pacts.commands": ["record-demos = sim_bridge.record:register"],
+        "rclpy_components": ["SimBridgeNode = sim_bridge.bridge_node:SimBridgeNode"],
     },
 )

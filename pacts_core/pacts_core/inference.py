@@ -41,24 +41,32 @@ class SkillPolicy:
     def set_sampler_steps(self, steps: int) -> None:
         self.policy.set_inference_steps(steps)
 
-    def compile(self, mode: str = "trace") -> None:
+    def compile(self, mode: str = "trace", warm_up: int = 0) -> None:
         """Speeds up sampling: 'trace' freezes the backbone with TorchScript (cheap, ~1.5-2x at
-        batch 1 here); 'inductor' uses torch.compile (slow to warm up)."""
+        batch 1 here); 'inductor' uses torch.compile (slow to warm up). The compiled backbone
+        is run `warm_up` times before it replaces the eager one, so a caller may keep
+        sampling from another thread meanwhile and never pays TorchScript's first calls."""
         backbone = getattr(self.policy, "backbone", None)
         if backbone is None:
             return
+        example = (
+            torch.zeros(1, self.horizon, self.policy.channels),
+            torch.zeros(1, dtype=torch.long),
+            torch.zeros(1, self.policy.encoder.output_dim),
+        )
         if mode == "inductor":
-            self.policy.backbone = torch.compile(backbone)
+            compiled = torch.compile(backbone)
         elif mode == "trace":
-            example = (
-                torch.zeros(1, self.horizon, self.policy.channels),
-                torch.zeros(1, dtype=torch.long),
-                torch.zeros(1, self.policy.encoder.output_dim),
-            )
             with torch.inference_mode():
-                self.policy.backbone = torch.jit.freeze(torch.jit.trace(backbone.eval(), example))
+                # check_trace re-runs and compares the trace (half its cost); a test does that.
+                traced = torch.jit.trace(backbone.eval(), example, check_trace=False)
+                compiled = torch.jit.freeze(traced)
         else:
             raise ValueError(f"compile mode must be 'trace' or 'inductor', got {mode!r}")
+        with torch.inference_mode():
+            for _ in range(warm_up):
+                compiled(*example)
+        self.policy.backbone = compiled
 
     def check_observation(self, state: np.ndarray, images: np.ndarray | None) -> None:
         expected = (self.n_obs_steps, self.state_dim)

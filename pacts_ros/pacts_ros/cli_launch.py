@@ -42,9 +42,10 @@ def resolve(args: argparse.Namespace) -> tuple[Path, dict[str, str]]:
 
 
 def launch(args: argparse.Namespace, _extra: list[str]) -> int:
+    log_dir = default_log_dir()
     try:
         path, arguments = resolve(args)
-        processes = LaunchFile(path, arguments).parse()
+        processes = LaunchFile(path, arguments, param_dir=log_dir / "params").parse()
     except LaunchError as exc:
         raise CliError(str(exc)) from None
     if args.print:
@@ -54,6 +55,5 @@ def launch(args: argparse.Namespace, _extra: list[str]) -> int:
     if not processes:
         print("[INFO] [launch]: nothing to run")
         return 0
-    log_dir = default_log_dir()
     supervisor = Supervisor(processes, sigterm_timeout_s=args.sigterm_timeout, log_dir=log_dir)
     return supervisor.run()

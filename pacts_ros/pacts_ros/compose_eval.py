@@ -108,7 +108,8 @@ def report(rows: list[dict], seeds: int, wall_s: float) -> str:
 
 
 def run_compose_eval(args: argparse.Namespace) -> int:
-    from pacts_ros.backend import rclpy
+    import rclpy
+
     from pacts_ros.demo import SCENARIOS, start_stack, stop_stack
     from pacts_ros.graph_client import GraphClient, Trigger
 
@@ -116,7 +117,8 @@ def run_compose_eval(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     scenario = SCENARIOS["cube_packing"]
     stack = start_stack(
-        scenario["launch"], ["camera:=false", *args.launch_args], out / "launch.log"
+        scenario["launch"], ["camera:=false", "container:=true", *args.launch_args],
+        out / "launch.log"
     )
     rclpy.init()
     client = GraphClient(scenario["skills"])

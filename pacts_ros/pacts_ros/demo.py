@@ -93,9 +93,10 @@ def progress_line(client, run) -> str:
         if status and status.plan
         else "-"
     )
+    skill = (status.active_skill if status is not None else "") or "-"
     return (
         f"[{client.now():6.1f} s] {STATE_NAMES.get(run.state, run.state):<9} step {step:<5} "
-        f"skill {status.active_skill or '-':<12} replans {run.replans}  plan: {plan}"
+        f"skill {skill:<12} replans {run.replans}  plan: {plan}"
         f"  | {run.message}"
     )
 
@@ -110,7 +111,8 @@ def run_demo(
     record: bool = True,
     launch_args: list[str] = (),
 ) -> dict:
-    from pacts_ros.backend import rclpy
+    import rclpy
+
     from pacts_ros.graph_client import GraphClient
     from pacts_ros.recording import RunRecording
 
@@ -192,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("outputs/demo"))
     parser.add_argument("--timeout", type=float, default=240.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--separate-processes", action="store_true",
+                        help="one process per node (default: all nodes in one container)")
     parser.add_argument(
         "launch_args",
         nargs="*",
@@ -208,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
         args.out / args.env,
         args.timeout,
         args.seed,
-        launch_args=args.launch_args,
+        launch_args=[f"container:={'false' if args.separate_processes else 'true'}",
+                     *args.launch_args],
     )
     print(json.dumps(result, indent=2))
     ok = result.get("result") == "SUCCEEDED" and result.get("goal_holds_in_oracle")

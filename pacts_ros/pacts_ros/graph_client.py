@@ -7,14 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pacts_ros.backend import (
-    BACKEND,
-    DurabilityPolicy,
-    Node,
-    QoSProfile,
-    ReliabilityPolicy,
-    SingleThreadedExecutor,
-)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
 from pacts_ros.interfaces import msg_type
 
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
@@ -117,20 +113,29 @@ class GraphClient(Node):
         self.home_client = self.create_client(Trigger, "/sim_bridge/home")
         self.enable_clients = {s: self.create_client(SetBool, f"/{s}/enable") for s in skills}
         self.bag = None
-        if bag_path is not None and BACKEND == "dds":  # with rclpy, use `ros2 bag record`
+        if bag_path is not None:
             from pacts_ros.bag import BagRecorder
 
             self.bag = BagRecorder(self, bag_path, topics=bag_topics)
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
+        self.spin_error: BaseException | None = None
         self.spin_thread = threading.Thread(target=self._spin, daemon=True)
         self.spin_thread.start()
 
     def _spin(self) -> None:
         try:
             self.executor_.spin()
-        except Exception:  # shutting down while a callback runs
+        except ExternalShutdownException:
             pass
+        except Exception as exc:  # a failing callback: kept, and raised by the next wait
+            self.spin_error = exc
+
+    def check_spinning(self) -> None:
+        """Raise what stopped the spin thread, instead of waiting out a timeout."""
+        if self.spin_error is not None:
+            raise RuntimeError(f"the client's spin thread failed: {self.spin_error!r}") \
+                from self.spin_error
 
     def now(self) -> float:
         return time.monotonic() - self.t0
@@ -194,6 +199,7 @@ class GraphClient(Node):
         future = client.call_async(request)
         deadline = time.monotonic() + timeout
         while not future.done():
+            self.check_spinning()
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no reply from {client.srv_name} within {timeout} s")
             time.sleep(0.01)
@@ -209,6 +215,7 @@ class GraphClient(Node):
         ]
         clients = [self.set_goal_client, self.perturb_client, *self.enable_clients.values()]
         while time.monotonic() < deadline:
+            self.check_spinning()
             missing = [n for n, c in zip(pending, clients, strict=True) if not c.service_is_ready()]
             if not missing and self.status is not None and self.observations > 0:
                 return

@@ -1,22 +1,22 @@
-"""Message and service classes by name, for either backend, and checks of PACTS messages.
+"""Message, service and action classes by name, and checks of PACTS messages.
 
     Observation = msg_type("pacts_interfaces/msg/Observation")   # fields as keyword arguments
     Trigger = msg_type("std_srvs/srv/Trigger")                    # .Request / .Response
 
-The transport passes any well-typed message; `validate_message` is what receiving nodes call
+rclpy passes any well-typed message; `validate_message` is what receiving nodes call
 to reject one whose fields disagree (e.g. an ActionChunk whose horizon x action_dim is not
 len(actions)) with an error that names the problem.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from .backend import BACKEND
 
 
 class UnknownInterfaceError(LookupError):
@@ -28,41 +28,30 @@ class MessageValidationError(ValueError):
 
 
 def msg_type(name: str) -> Any:
-    """The class of `pkg/msg/Name` or `pkg/srv/Name` (`pkg/Name` tries msg, then srv)."""
-    if BACKEND == "rclpy":
-        return _rclpy_type(name)
-    from .dds.typesupport import UnknownTypeError, registry
-
-    types = registry()
-    try:
-        full = types.canonical_name(name)
-        if full.split("/")[1] == "srv":
-            return types.service_class(full)
-        return types.message_class(full)
-    except UnknownTypeError as exc:
-        raise UnknownInterfaceError(str(exc)) from None
-
-
-def _rclpy_type(name: str) -> Any:
-    from rosidl_runtime_py.utilities import get_message, get_service
-
+    """The rosidl class of `pkg/msg/Name`, `pkg/srv/Name` or `pkg/action/Name` (`pkg/Name` tries
+    msg, then srv, then action)."""
     parts = name.strip("/").split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3 or parts[1] not in ("msg", "srv"):
-        raise ValueError(f"malformed type name {name!r}: expected 'package/msg|srv/Name'")
-    try:
-        return (get_service if parts[1] == "srv" else get_message)("/".join(parts))
-    except (AttributeError, ModuleNotFoundError, ValueError) as exc:
-        raise UnknownInterfaceError(f"unknown type {name!r}: {exc}") from None
+    kinds = ["msg", "srv", "action"] if len(parts) == 2 else parts[1:2]
+    if len(parts) not in (2, 3) or not all(kinds) or kinds[0] not in ("msg", "srv", "action"):
+        raise ValueError(f"malformed type name {name!r}: expected 'package/msg|srv|action/Name'")
+    package, type_name = parts[0], parts[-1]
+    for kind in kinds:
+        # rosidl_runtime_py.utilities does this lookup, but it is not on the package index.
+        try:
+            module = importlib.import_module(f"{package}.{kind}")
+        except ModuleNotFoundError:
+            continue
+        cls = getattr(module, type_name, None)
+        if isinstance(cls, type):
+            return cls
+    raise UnknownInterfaceError(
+        f"unknown type {name!r}: no interface package provides {package}/{'|'.join(kinds)}/"
+        f"{type_name} (is it built and in AMENT_PREFIX_PATH?)")
 
 
 def type_name_of(message_or_class: Any) -> str:
-    """`pkg/msg/Name` of a message (or class) from either backend."""
+    """`pkg/msg/Name` of a rosidl message (or class)."""
     cls = message_or_class if isinstance(message_or_class, type) else type(message_or_class)
-    name = getattr(cls, "__msgtype__", None)
-    if name:
-        return name
     module = cls.__module__.split(".")
     return f"{module[0]}/{module[1]}/{cls.__name__}"
 

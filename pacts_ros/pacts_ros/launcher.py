@@ -4,7 +4,8 @@ their processes.
 Supported: `launch:` list of `arg` (name, default), `let`, `node` (pkg, exec, name, namespace,
 param [{name, value} | {from: file}], remap [{from, to}], args, output, respawn,
 respawn_delay, on_exit: shutdown), `executable` (cmd, name, output, env), `include` (file, arg),
-`group` (scoped, children) with `push-ros-namespace`, `if`/`unless` on every action, and the
+`group` (scoped, children) with `push-ros-namespace`, `node_container` with `composable_node`
+entries (several nodes in one process), `if`/`unless` on every action, and the
 substitutions $(var x), $(env X [default]), $(find-pkg-share pkg), $(find-pkg-prefix pkg),
 $(dirname), $(filename).
 
@@ -23,7 +24,6 @@ import shlex
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -187,6 +187,7 @@ class LaunchFile:
                 "push-ros-namespace": self._push_namespace,
                 "push_ros_namespace": self._push_namespace,
                 "set_env": self._set_env, "set-env": self._set_env,
+                "node_container": self._node_container,
             }.get(kind)
             if handler is None:
                 raise LaunchError(f"{scope.file}: unsupported launch action {kind!r}")
@@ -257,6 +258,14 @@ class LaunchFile:
         cmd = [self.python, "-P", "-m", "pacts_ros.cli", "run", package, executable]
         if body.get("args"):
             cmd += shlex.split(str(substitute(body["args"], scope)))
+        ros_args = self._ros_args(body, scope)
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
+        label = str(substitute(body.get("name") or executable, scope))
+        self.processes.append(self._spec(label, cmd, body, scope, {}))
+
+    def _ros_args(self, body: dict[str, Any], scope: Scope) -> list[str]:
+        """--ros-args of a node: name, namespace, parameters, remaps, extra ros_args."""
         ros_args: list[str] = []
         if "name" in body:
             ros_args += ["-r", f"__node:={substitute(body['name'], scope)}"]
@@ -272,8 +281,25 @@ class LaunchFile:
             ros_args += ["-r", f"{source}:={target}"]
         if body.get("ros_args"):
             ros_args += shlex.split(str(substitute(body["ros_args"], scope)))
-        if ros_args:
-            cmd += ["--ros-args", *ros_args]
+        return ros_args
+
+    def _node_container(self, body: dict[str, Any], scope: Scope, _given: dict[str, str]) -> None:
+        """launch_ros's node_container: one process (pkg/exec, e.g. pacts_ros
+        component_container) holding every `composable_node` {pkg, plugin, name, namespace,
+        param, remap}, each with node arguments of its own."""
+        package = str(substitute(_required(body, "pkg", "node_container", scope), scope))
+        executable = str(substitute(_required(body, "exec", "node_container", scope), scope))
+        cmd = [self.python, "-P", "-m", "pacts_ros.cli", "run", package, executable]
+        for index, node in enumerate(body.get("composable_node") or []):
+            if not isinstance(node, dict):
+                raise LaunchError(f"{scope.file}: composable_node {index} must be a mapping")
+            plugin = str(substitute(_required(node, "pkg", "composable_node", scope), scope)) + \
+                "::" + str(substitute(_required(node, "plugin", "composable_node", scope), scope))
+            node_args = ["--ros-args", *self._ros_args(node, scope)]
+            cmd += ["--load", plugin, shlex.join(node_args)]
+        own = self._ros_args(body, scope)
+        if own:
+            cmd += ["--ros-args", *own]
         label = str(substitute(body.get("name") or executable, scope))
         self.processes.append(self._spec(label, cmd, body, scope, {}))
 
@@ -316,8 +342,9 @@ class LaunchFile:
         return args
 
     def _write_params(self, values: dict[str, Any]) -> str:
-        directory = self._param_dir or Path(tempfile.mkdtemp(prefix="pacts_launch_params_"))
-        self._param_dir = directory
+        # Beside the launch's logs (as the record of what ran), never left in the system tmp.
+        directory = self._param_dir = self._param_dir or default_log_dir() / "params"
+        directory.mkdir(parents=True, exist_ok=True)
         path = directory / f"params_{len(list(directory.iterdir()))}.yaml"
         path.write_text(yaml.safe_dump({"/**": {"ros__parameters": values}}))
         return str(path)

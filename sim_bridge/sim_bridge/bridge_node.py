@@ -3,11 +3,12 @@
 ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
 """
 
-import sys
-
 import numpy as np
-from pacts_ros.backend import ExternalShutdownException, Node, qos_profile_sensor_data, rclpy
 from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
+from pacts_ros.params import declare
+from pacts_ros.spin import spin_nodes
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 
 from sim_bridge.bridge import SimBridge
 
@@ -20,12 +21,14 @@ Trigger = msg_type("std_srvs/srv/Trigger")
 
 
 class SimBridgeNode(Node):
-    def __init__(self):
-        super().__init__("sim_bridge")
-        env = self.declare_parameter("env", "cube_packing").value
-        seed = self.declare_parameter("seed", 0).value
-        camera = self.declare_parameter("camera", False).value
-        rate = self.declare_parameter("rate_hz", 0.0).value
+    def __init__(self, **node_options):
+        super().__init__("sim_bridge", **node_options)
+        env = declare(self, "env", "cube_packing", "simulator: cube_packing | push_barrier",
+                      read_only=True)
+        seed = declare(self, "seed", 0, "seed of the first episode", read_only=True)
+        camera = declare(self, "camera", False, "publish /camera/image_raw", read_only=True)
+        rate = declare(self, "rate_hz", 0.0, "control rate (0: the env's own)", read_only=True,
+                       bounds=(0.0, 1000.0))
         self.bridge = SimBridge(env, seed=seed, camera=camera)
         self.observation_pub = self.create_publisher(Observation, "/observation", 10)
         self.oracle_pub = self.create_publisher(PredicateState, "/oracle/predicates", 10)
@@ -98,18 +101,13 @@ class SimBridgeNode(Node):
         return response
 
 
+    def close(self) -> None:
+        self.bridge.close()
+
+
 def header(stamp, frame_id: str):
     return msg_type("std_msgs/msg/Header")(stamp=stamp, frame_id=frame_id)
 
 
 def main(args=None):
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = SimBridgeNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.bridge.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return spin_nodes([SimBridgeNode], args)

@@ -8,6 +8,7 @@ is seen. Replanning happens only when literals the remaining plan needs break (s
 is counted and bounded, and never retries a step that keeps failing from the same state.
 """
 
+import dataclasses
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
 
@@ -142,6 +143,19 @@ class Executor:
         return self._message
 
     # ----- commands -----------------------------------------------------------------------
+
+    def reconfigure(self, **changes: object) -> ExecutorConfig:
+        """Change settings while running (threshold, debounce, timeouts, limits); validated as a
+        whole first, so a refused change leaves the executor as it was. engine and
+        state_source fix what was built at construction and cannot change."""
+        fixed = sorted(set(changes) & {"engine", "state_source"})
+        if fixed:
+            raise ValueError(f"{', '.join(fixed)} cannot change while running: restart the "
+                             f"executor")
+        config = dataclasses.replace(self.config, **changes)  # __post_init__ validates
+        self.config = config
+        self._tracker.threshold, self._tracker.debounce = config.threshold, config.debounce
+        return config
 
     def reset_state(self, values: Mapping[str, bool] | Iterable[str]) -> None:
         """Take `values` as the symbolic state now, without debounce (e.g. a first reading)."""

@@ -2,33 +2,43 @@
 
 ros2 run pacts_ros planner_node --ros-args --params-file config/cube_packing.yaml
 ros2 service call /planner/set_goal pacts_interfaces/srv/SetGoal "{goal: '(packed red)'}"
+ros2 action send_goal -f /planner/execute_goal pacts_interfaces/action/ExecuteGoal \
+    "{goal: '(packed red)'}"
+
+One goal runs at a time. A new goal, by service or action, preempts the running one: an
+action goal that is preempted ends ABORTED with the message "preempted by goal ...".
 """
 
-import sys
+import threading
 import time
+from collections import deque
 
 import yaml
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
-from pacts_core.planning.events import EventKind
+from pacts_core.planning.events import EventKind, PlanState
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from pacts_ros.backend import (
-    DurabilityPolicy,
-    ExternalShutdownException,
-    Node,
-    QoSProfile,
-    ReliabilityPolicy,
-    rclpy,
-)
 from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
+from pacts_ros.params import apply_changes, declare
 from pacts_ros.paths import shared_file
+from pacts_ros.spin import spin_nodes
 
 SetGoal = msg_type("pacts_interfaces/srv/SetGoal")
+ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")
 Trigger = msg_type("std_srvs/srv/Trigger")
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
 Header = msg_type("std_msgs/msg/Header")
-STEP_ENDS = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT)
+# Events after which the robot goes to its ready pose.
+HOME_AFTER = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT,
+              EventKind.CANCELED)
+# Parameters that take effect while running; the others are read-only.
+LIVE = ("threshold", "debounce", "skill_timeout_s", "max_replans", "max_step_failures",
+        "step_pause_s")
 
 
 def parse_skills(text: str) -> dict[str, dict[str, str]]:
@@ -49,29 +59,46 @@ def parse_skills(text: str) -> dict[str, dict[str, str]]:
 
 
 class PlannerNode(Node):
-    def __init__(self):
-        super().__init__("planner")
-        domain = self.declare_parameter("domain", "pddl/cube_packing/domain.pddl").value
-        problem = self.declare_parameter("problem", "pddl/cube_packing/problem.pddl").value
-        skills = parse_skills(
-            self.declare_parameter("skills", "config/cube_packing_skills.yaml").value
-        )
+    def __init__(self, **node_options):
+        super().__init__("planner", **node_options)
+        domain = declare(self, "domain", "pddl/cube_packing/domain.pddl", "PDDL domain file",
+                         read_only=True)
+        problem = declare(self, "problem", "pddl/cube_packing/problem.pddl",
+                          "PDDL problem file (objects and initial state)", read_only=True)
+        skills = parse_skills(declare(
+            self, "skills", "config/cube_packing_skills.yaml",
+            "YAML map (inline or file) skill -> {action: ground PDDL action, node}",
+            read_only=True))
         config = ExecutorConfig(
-            engine=self.declare_parameter("engine", "pyperplan").value,
-            threshold=self.declare_parameter("threshold", 0.5).value,
-            debounce=self.declare_parameter("debounce", 2).value,
-            skill_timeout_s=self.declare_parameter("skill_timeout_s", 60.0).value,
-            max_replans=self.declare_parameter("max_replans", 10).value,
-            max_step_failures=self.declare_parameter("max_step_failures", 2).value,
-            state_source=self.declare_parameter("state_source", "beliefs").value,
-            rollback_failed_steps=self.declare_parameter("rollback_failed_steps", True).value,
-            step_pause_s=self.declare_parameter("step_pause_s", 0.0).value,
+            engine=declare(self, "engine", "pyperplan", "unified-planning engine",
+                           read_only=True),
+            threshold=declare(self, "threshold", 0.5, "a belief >= threshold makes an atom true",
+                              bounds=(0.0, 1.0)),
+            debounce=declare(self, "debounce", 2, "readings a new atom value needs",
+                             bounds=(1, 100)),
+            skill_timeout_s=declare(self, "skill_timeout_s", 60.0,
+                                    "a skill whose effects do not hold by then has failed",
+                                    bounds=(0.1, 3600.0)),
+            max_replans=declare(self, "max_replans", 10, "replans per goal before giving up",
+                                bounds=(0, 1000)),
+            max_step_failures=declare(self, "max_step_failures", 2,
+                                      "failures of a step from one state before it is avoided",
+                                      bounds=(1, 100)),
+            state_source=declare(self, "state_source", "beliefs",
+                                 "beliefs (the skills') or oracle (/oracle/predicates)",
+                                 read_only=True),
+            rollback_failed_steps=declare(self, "rollback_failed_steps", True,
+                                          "a failed step leaves its atoms as they were",
+                                          read_only=True),
+            step_pause_s=declare(self, "step_pause_s", 0.0,
+                                 "wait after a step ends (the motion home)", bounds=(0.0, 60.0)),
         )
-        # A std_srvs/Trigger of the robot driver, called when a step ends: its safe stop and
-        # ready pose, e.g. /sim_bridge/home.
-        home = self.declare_parameter("home_service", "").value
+        home = declare(self, "home_service", "",
+                       "std_srvs/Trigger of the robot driver called when a step ends, e.g. "
+                       "/sim_bridge/home", read_only=True)
+        tick_hz = declare(self, "tick_hz", 20.0, "monitoring rate", read_only=True,
+                          bounds=(1.0, 1000.0))
         self.home_client = self.create_client(Trigger, home) if home else None
-        tick_hz = self.declare_parameter("tick_hz", 20.0).value
         self.problem = PlanningProblem.from_files(shared_file(domain), shared_file(problem))
         self.handles = {s: RosSkillHandle(self, s, spec["node"]) for s, spec in skills.items()}
         self.oracle: dict[str, bool] = {}
@@ -84,6 +111,14 @@ class PlannerNode(Node):
             config=config,
             oracle=(lambda: self.oracle) if config.state_source == "oracle" else None,
         )
+        # The executor is driven from the tick timer, the services and the action's threads.
+        self.lock = threading.RLock()
+        self.changed = threading.Condition(self.lock)
+        self.goal_serial = 0  # counts goals, so an action goal knows when it was preempted
+        # The newest statuses published, numbered, read by action goals as their feedback.
+        self.statuses: deque[tuple[int, object]] = deque(maxlen=1000)
+        self.status_count = 0
+        self.period_s = 1.0 / tick_hz
         # Latched, and deep enough that a burst of events in one tick reaches every reader.
         status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -92,12 +127,24 @@ class PlannerNode(Node):
         self.create_service(SetGoal, "/planner/set_goal", self.on_set_goal)
         self.create_service(Trigger, "/planner/cancel", self.on_cancel)
         self.create_service(Trigger, "/planner/reset_state", self.on_reset_state)
-        self.create_timer(1.0 / tick_hz, self.on_tick)
+        self.action_server = ActionServer(
+            self, ExecuteGoal, "/planner/execute_goal", execute_callback=self.execute_goal,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup())
+        self.add_on_set_parameters_callback(
+            lambda params: apply_changes(params, LIVE, self.reconfigure))
+        self.create_timer(self.period_s, self.on_tick)
         self.publish_status("ready")
         self.get_logger().info(
             f"planner ready: {len(skills)} skills, engine {config.engine}, "
             f"state from {config.state_source}"
         )
+
+    def reconfigure(self, changes: dict) -> None:
+        with self.lock:
+            self.executor_.reconfigure(**changes)
+        self.get_logger().info(f"parameters changed: {changes}")
 
     def on_oracle(self, msg) -> None:
         try:
@@ -107,36 +154,92 @@ class PlannerNode(Node):
             return
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
 
+    def start_goal(self, goal: str) -> tuple[list[str], int]:
+        """Plan for `goal` and start it (preempting any running goal); returns the plan and the
+        number of the goal's first status. Raises PlanningError."""
+        with self.lock:
+            plan = self.executor_.set_goal(goal, now=time.monotonic())
+            self.goal_serial += 1
+            first = self.status_count
+            self.get_logger().info(f"goal {goal}: plan {' '.join(plan) or '(holds already)'}")
+            self.flush(self.executor_.tick(time.monotonic()))
+            return plan, first
+
     def on_set_goal(self, request, response):
         try:
-            plan = self.executor_.set_goal(request.goal, now=time.monotonic())
+            plan, _ = self.start_goal(request.goal)
         except PlanningError as exc:
             response.accepted, response.message, response.plan = False, str(exc), []
             self.get_logger().warn(f"refused goal {request.goal!r}: {exc}")
             return response
         response.accepted, response.plan = True, list(plan)
         response.message = f"plan of {len(plan)} steps"
-        self.get_logger().info(f"goal {request.goal}: plan {' '.join(plan) or '(holds already)'}")
-        self.flush(self.executor_.tick(time.monotonic()))
         return response
 
+    def execute_goal(self, goal_handle):
+        """The ExecuteGoal action: feedback on every status change until the goal ends."""
+        goal = goal_handle.request.goal
+        try:
+            _, seen = self.start_goal(goal)
+        except PlanningError as exc:
+            self.get_logger().warn(f"refused action goal {goal!r}: {exc}")
+            goal_handle.abort()
+            return ExecuteGoal.Result(success=False, message=str(exc))
+        with self.lock:
+            serial = self.goal_serial
+        while True:
+            with self.changed:
+                self.changed.wait_for(lambda: self.status_count > seen
+                                      or goal_handle.is_cancel_requested
+                                      or self.goal_serial != serial, timeout=self.period_s)
+                if self.goal_serial != serial:
+                    goal_handle.abort()
+                    return self._result(False, f"preempted by goal {self.executor_.goal}")
+                for number, status in self.statuses:
+                    if number < seen:
+                        continue
+                    goal_handle.publish_feedback(ExecuteGoal.Feedback(
+                        state=status.state, plan=status.plan, step=status.step,
+                        active_skill=status.active_skill, replans=status.replans,
+                        message=status.message))
+                seen = self.status_count
+                if goal_handle.is_cancel_requested:
+                    self.executor_.cancel(now=time.monotonic())
+                    self.flush(self.executor_.tick(time.monotonic()))
+                    goal_handle.canceled()
+                    return self._result(False, self.executor_.message or "canceled")
+                status = self.executor_.status
+                if status.terminal:
+                    succeeded = status is PlanState.SUCCEEDED
+                    goal_handle.succeed() if succeeded else goal_handle.abort()
+                    return self._result(succeeded, self.executor_.message)
+
+    def _result(self, success: bool, message: str):
+        ex = self.executor_
+        return ExecuteGoal.Result(
+            success=success, message=message, plan=list(ex.plan), replans=ex.replans,
+            final_state=[atom for atom, holds in ex.symbolic_state.items() if holds])
+
     def on_cancel(self, request, response):
-        response.success = self.executor_.cancel(now=time.monotonic())
+        with self.lock:
+            response.success = self.executor_.cancel(now=time.monotonic())
+            self.flush(self.executor_.tick(time.monotonic()))
         response.message = "canceled" if response.success else "nothing to cancel"
-        self.flush(self.executor_.tick(time.monotonic()))
         return response
 
     def on_reset_state(self, request, response):
         """Forget what was sensed: back to the problem's initial state (after a world reset)."""
-        self.executor_.cancel(now=time.monotonic())
-        self.executor_.reset_state(self.problem.initial_state)
-        self.flush(self.executor_.tick(time.monotonic()))
+        with self.lock:
+            self.executor_.cancel(now=time.monotonic())
+            self.executor_.reset_state(self.problem.initial_state)
+            self.flush(self.executor_.tick(time.monotonic()))
         response.success, response.message = True, "symbolic state reset to the problem's init"
         return response
 
     def on_tick(self) -> None:
-        self.flush(self.executor_.tick(time.monotonic()))
-        state = self.executor_.symbolic_state
+        with self.lock:
+            self.flush(self.executor_.tick(time.monotonic()))
+            state = self.executor_.symbolic_state
         self.state_pub.publish(
             PredicateState(
                 header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
@@ -149,7 +252,7 @@ class PlannerNode(Node):
         for event in events:
             self.get_logger().info(f"[{event.kind}] {event.message}")
             self.publish_status(event.message)
-            if event.kind in STEP_ENDS and self.home_client is not None:
+            if event.kind in HOME_AFTER and self.home_client is not None:
                 self.go_home()
 
     def go_home(self) -> None:
@@ -161,27 +264,22 @@ class PlannerNode(Node):
 
     def publish_status(self, message: str) -> None:
         ex = self.executor_
-        self.status_pub.publish(
-            PlanStatus(
-                header=Header(stamp=self.get_clock().now().to_msg(), frame_id=""),
-                goal=ex.goal,
-                state=int(ex.status),
-                plan=list(ex.plan),
-                step=min(ex.step, len(ex.plan)),
-                active_skill=ex.active_skill,
-                replans=ex.replans,
-                message=message,
-            )
+        status = PlanStatus(
+            header=Header(stamp=self.get_clock().now().to_msg(), frame_id=""),
+            goal=ex.goal,
+            state=int(ex.status),
+            plan=list(ex.plan),
+            step=min(ex.step, len(ex.plan)),
+            active_skill=ex.active_skill,
+            replans=ex.replans,
+            message=message,
         )
+        self.status_pub.publish(status)
+        with self.changed:
+            self.statuses.append((self.status_count, status))
+            self.status_count += 1
+            self.changed.notify_all()
 
 
 def main(args=None):
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = PlannerNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return spin_nodes([PlannerNode], args)

@@ -4,39 +4,53 @@
         -p skill:=pack_red -p checkpoint:=models/cube_packing/pack_red
 """
 
-import sys
+import threading
 import time
 
 import numpy as np
 from pacts_core.inference import load_policy
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 
-from pacts_ros.backend import ExternalShutdownException, Node, rclpy
 from pacts_ros.interfaces import msg_type
-from pacts_ros.nodes.skill_runner import SkillRunner
+from pacts_ros.nodes.skill_runner import SkillRunner, check_execute_steps, check_state_names
+from pacts_ros.params import apply_changes, declare
 from pacts_ros.paths import shared_file
+from pacts_ros.spin import spin_nodes
 
 Observation = msg_type("pacts_interfaces/msg/Observation")
 ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
 PredicateBeliefs = msg_type("pacts_interfaces/msg/PredicateBeliefs")
+Image = msg_type("sensor_msgs/msg/Image")
 SetBool = msg_type("std_srvs/srv/SetBool")
 DiagnosticArray = msg_type("diagnostic_msgs/msg/DiagnosticArray")
 DiagnosticStatus = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
 KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 Header = msg_type("std_msgs/msg/Header")
+LIVE = ("sampler_steps", "execute_steps", "threshold")
+# Skills of one container compile one after another rather than thrash two cores together.
+_COMPILE_LOCK = threading.Lock()
 
 
 class SkillNode(Node):
-    def __init__(self):
-        super().__init__("skill")
-        self.skill = self.declare_parameter("skill", self.get_name()).value
-        checkpoint = self.declare_parameter("checkpoint", "").value
-        sampler_steps = self.declare_parameter("sampler_steps", 0).value
-        execute_steps = self.declare_parameter("execute_steps", 8).value
-        self.threshold = self.declare_parameter("threshold", 0.5).value
-        device = self.declare_parameter("device", "cpu").value
+    def __init__(self, **node_options):
+        super().__init__("skill", **node_options)
+        self.skill = declare(self, "skill", self.get_name(), "skill name (as in the planner's "
+                             "skills map)", read_only=True)
+        checkpoint = declare(self, "checkpoint", "", "exported skill folder", read_only=True)
+        sampler_steps = declare(self, "sampler_steps", 0,
+                                "denoising steps per sample (0: the checkpoint's)",
+                                bounds=(0, 1000))
+        execute_steps = declare(self, "execute_steps", 8,
+                                "actions of each chunk executed before the next sample",
+                                bounds=(1, 1024))
+        self.threshold = declare(self, "threshold", 0.5,
+                                 "a belief >= threshold is published as true in next_state",
+                                 bounds=(0.0, 1.0))
+        device = declare(self, "device", "cpu", "torch device", read_only=True)
         if not checkpoint:
             raise ValueError(f"skill_node {self.get_name()}: parameter 'checkpoint' is required")
-        policy = load_policy(shared_file(checkpoint), device=device, compile="trace")
+        policy = load_policy(shared_file(checkpoint), device=device)
         if sampler_steps > 0:
             policy.set_sampler_steps(sampler_steps)
         if policy.predicate_names == [] or policy.config.approach not in ("pacts",):
@@ -44,22 +58,65 @@ class SkillNode(Node):
                 f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
                 "skill_node runs PACTS skills (actions and beliefs)"
             )
-        for _ in range(3):  # TorchScript optimises on its first calls: pay that before any goal
-            policy.sample(np.zeros((policy.n_obs_steps, policy.state_dim), np.float32))
         self.runner = SkillRunner(policy, execute_steps=execute_steps)
+        self.runner.warm_up(calls=1)
+        # Serving starts on the eager model; the TorchScript one (about 2x faster) replaces it
+        # once traced and warmed up, so start-up does not wait for tracing.
+        self.compiled = False
+        threading.Thread(target=self.compile_policy, daemon=True).start()
+        self.image: np.ndarray | None = None
         self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
         self.beliefs_pub = self.create_publisher(PredicateBeliefs, "~/beliefs", 10)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         # Depth 1: a node that falls behind acts on the freshest state, never on a backlog.
         self.create_subscription(Observation, "/observation", self.on_observation, 1)
+        if self.runner.needs_images:
+            self.create_subscription(Image, "/camera/image_raw", self.on_image,
+                                     qos_profile_sensor_data)
         self.create_service(SetBool, "~/enable", self.on_enable)
         self.create_timer(1.0, self.publish_diagnostics)
+        self.add_on_set_parameters_callback(
+            lambda params: apply_changes(params, LIVE, self.reconfigure))
         self.latencies: list[float] = []
         self.sample_times: list[float] = []
         self.get_logger().info(
             f"skill {self.skill} from {checkpoint}: horizon {policy.horizon}, "
             f"{len(policy.predicate_names)} predicates, execute {execute_steps}"
+            f"{', camera ' + str(policy.image_shape) if self.runner.needs_images else ''}"
         )
+
+    def compile_policy(self) -> None:
+        start = time.perf_counter()
+        try:
+            with _COMPILE_LOCK:
+                self.runner.policy.compile("trace", warm_up=2)
+        except Exception as exc:  # the eager model keeps serving; say why it stays slower
+            self.get_logger().warn(f"{self.skill}: backbone not traced, sampling stays eager: "
+                                   f"{exc!r}")
+            return
+        self.compiled = True
+        self.get_logger().info(f"{self.skill}: backbone traced in "
+                               f"{time.perf_counter() - start:.1f} s")
+
+    def reconfigure(self, changes: dict) -> None:
+        """Live parameters, checked as a whole before any takes effect."""
+        if "execute_steps" in changes:
+            check_execute_steps(changes["execute_steps"], self.runner.policy.horizon)
+        if "threshold" in changes and not 0.0 < changes["threshold"] < 1.0:
+            raise ValueError(f"threshold must lie in (0, 1), got {changes['threshold']}")
+        if "execute_steps" in changes:
+            self.runner.execute_steps = changes["execute_steps"]
+        if "threshold" in changes:
+            self.threshold = changes["threshold"]
+        if changes.get("sampler_steps", 0) > 0:
+            self.runner.policy.set_sampler_steps(changes["sampler_steps"])
+
+    def on_image(self, msg) -> None:
+        if msg.encoding != "rgb8" or msg.step != msg.width * 3:
+            self.get_logger().error(f"{self.skill}: camera image must be packed rgb8, got "
+                                    f"{msg.encoding} (step {msg.step}, width {msg.width})")
+            return
+        self.image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
 
     def on_enable(self, request, response):
         self.runner.enable(bool(request.data))
@@ -70,9 +127,11 @@ class SkillNode(Node):
 
     def on_observation(self, msg) -> None:
         try:
-            sample = self.runner.observe(np.asarray(msg.state, np.float32))
+            check_state_names(list(msg.state_names), self.runner.policy.state_names, self.skill)
+            sample = self.runner.observe(np.asarray(msg.state, np.float32), self.image)
         except ValueError as exc:
-            self.get_logger().error(f"{self.skill}: refused observation: {exc}")
+            self.get_logger().error(f"{self.skill}: refused observation: {exc}",
+                                    throttle_duration_sec=2.0)
             return
         if sample is None:
             return
@@ -109,6 +168,7 @@ class SkillNode(Node):
         latencies, self.latencies = self.latencies[-50:], []
         values = {
             "enabled": str(self.runner.enabled),
+            "compiled": str(self.compiled),
             "samples": str(self.runner.samples),
             "sample_rate_hz": f"{len(recent) / 5.0:.2f}",
             "control_rate_hz": f"{len(recent) * self.runner.execute_steps / 5.0:.2f}",
@@ -129,12 +189,4 @@ class SkillNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = SkillNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return spin_nodes([SkillNode], args)

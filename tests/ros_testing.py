@@ -1,4 +1,4 @@
-"""Helpers for the pacts_ros.dds tests: a domain of their own, peer processes, sample messages."""
+"""Helpers for the ROS tests: a domain of their own, child processes, sample messages."""
 
 from __future__ import annotations
 
@@ -13,20 +13,21 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pacts_ros.dds.typesupport import registry as _registry
+from ament_index_python.packages import get_package_share_directory
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 TESTS = Path(__file__).resolve().parent
-PEER_SCRIPT = TESTS / "dds_peer.py"
 
 
 def use_test_domain() -> int:
-    """A DDS domain per test process so that parallel runs never see each other."""
+    """A ROS domain per test process, on loopback, so that parallel runs never see each other.
+    Set before rclpy.init (and inherited by child processes)."""
     if "PACTS_TEST_DOMAIN" not in os.environ:
         worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0").lstrip("gw") or "0"
-        os.environ["PACTS_TEST_DOMAIN"] = str(1 + (os.getpid() * 7 + int(worker)) % 230)
+        # 1..101: Fast DDS's port formula leaves room for many participants per domain there.
+        os.environ["PACTS_TEST_DOMAIN"] = str(1 + (os.getpid() * 7 + int(worker)) % 101)
     os.environ["ROS_DOMAIN_ID"] = os.environ["PACTS_TEST_DOMAIN"]
-    os.environ.pop("CYCLONEDDS_URI", None)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     return int(os.environ["ROS_DOMAIN_ID"])
 
 
@@ -70,12 +71,6 @@ class Process:
 def _drain(stream: Any, sink: list[str]) -> None:
     for line in stream:
         sink.append(line.rstrip("\n"))
-
-
-def start_peer(*ros_args: str) -> Process:
-    peer = Process([sys.executable, str(PEER_SCRIPT), "--ros-args", *ros_args])
-    peer.wait_for_line("PEER READY", timeout=60.0)
-    return peer
 
 
 def cli(*args: str, timeout: float = 60.0, env: dict[str, str] | None = None
@@ -145,14 +140,15 @@ def hello():
 
 
 def talker():
-    from pacts_ros.backend import ExternalShutdownException, Node, rclpy
-    from pacts_ros.interfaces import msg_type
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    from std_msgs.msg import String
 
     rclpy.init(args=sys.argv)
     node = Node("talker")
     greeting = node.declare_parameter("greeting", "hi").value
     print(f"node {node.get_fully_qualified_name()} greeting={greeting}", flush=True)
-    String = msg_type("std_msgs/msg/String")
     publisher = node.create_publisher(String, "chatter", 10)
     node.create_timer(0.05, lambda: publisher.publish(String(data=greeting)))
     try:
@@ -198,36 +194,20 @@ PACTS_MESSAGES = ["Observation", "ActionChunk", "PredicateState", "PredicateBeli
 def rosbags_store():
     """A fresh rosbags Jazzy store with our .msg files, using rosbags' own dataclasses."""
     store = get_typestore(Stores.ROS2_JAZZY)
-    root = next(r for r in _registry().search_roots if (r / "pacts_interfaces").is_dir())
+    share = Path(get_package_share_directory("pacts_interfaces"))
     for name in PACTS_MESSAGES:
-        text = (root / "pacts_interfaces" / "msg" / f"{name}.msg").read_text()
+        text = (share / "msg" / f"{name}.msg").read_text()
         store.register(get_types_from_msg(text, f"pacts_interfaces/msg/{name}"))
     return store
 
 
 def to_rosbags(message, store):
     """The same message as rosbags' dataclass (field by field)."""
-    if hasattr(message, "_fields"):
-        cls = store.types[message.__msgtype__]
-        return cls(**{f: to_rosbags(getattr(message, f), store) for f in message._fields})
+    if hasattr(message, "get_fields_and_field_types"):
+        module = type(message).__module__.split(".")
+        cls = store.types[f"{module[0]}/{module[1]}/{type(message).__name__}"]
+        return cls(**{f: to_rosbags(getattr(message, f), store)
+                      for f in message.get_fields_and_field_types()})
     if isinstance(message, list):
         return [to_rosbags(item, store) for item in message]
     return message
-
-
-def to_idl(message):
-    """The same message as cyclonedds-python IdlStruct (for its independent serializer)."""
-    if hasattr(message, "_fields"):
-        cls = _registry().idl_class(message.__msgtype__)
-        return cls(**{f: to_idl(getattr(message, f)) for f in message._fields})
-    if isinstance(message, np.ndarray):
-        return message.tolist()
-    if isinstance(message, list):
-        return [to_idl(item) for item in message]
-    return message
-
-
-def unpadded_equal(ours: bytes, reference: bytes) -> bool:
-    # Cyclone writers pad payloads to a multiple of 4 with zeros; readers ignore the padding.
-    return ours[: len(reference)] == reference and not any(ours[len(reference):]) \
-        and len(ours) - len(reference) < 4
