@@ -15,6 +15,7 @@ from pacts_interfaces.srv import SetGoal
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import SetBool
 
 TERMINAL = (PlanStatus.SUCCEEDED, PlanStatus.FAILED, PlanStatus.CANCELED)
 
@@ -71,8 +72,11 @@ def main():
     node = Client()
     seen = {}
     try:
+        skills = [node.create_client(SetBool, f"/pack_{c}/enable")
+                  for c in ("red", "green", "blue", "yellow")]
         node.spin_until(lambda: node.set_goal.service_is_ready()
-                        and node.execute.server_is_ready() and node.observations > 0, 120.0)
+                        and node.execute.server_is_ready() and node.observations > 0
+                        and all(s.service_is_ready() for s in skills), 120.0)
         seen["nodes"] = sorted(f"{ns.rstrip('/')}/{name}"
                                for name, ns in node.get_node_names_and_namespaces())
         seen["observations"] = node.observations

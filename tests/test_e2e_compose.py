@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from dds_testing import use_test_domain
+from ros_testing import use_test_domain
 
 REPO = Path(__file__).resolve().parents[1]
 

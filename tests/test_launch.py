@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import re
 import signal
 import sys
 import textwrap
@@ -9,12 +11,13 @@ import threading
 
 import pytest
 import yaml
-from dds_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
-from pacts_ros.dds.context import Context
-from pacts_ros.dds.executors import SingleThreadedExecutor
-from pacts_ros.dds.node import Node
+import rclpy
 from pacts_ros.interfaces import msg_type
 from pacts_ros.launcher import LaunchError, LaunchFile, package_share
+from pacts_ros.nodes.component_container import find_component, parse_loads
+from pacts_ros.paths import shared_file
+from rclpy.executors import SingleThreadedExecutor
+from ros_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
 
 from pacts_ros import cli
 
@@ -88,7 +91,8 @@ def test_bad_launch_files_are_explained(tmp_path, body, problem):
 
 
 def test_packages_and_print_mode(tmp_path, capsys):
-    assert (package_share("pacts_ros") / "package.xml").is_file()  # the editable source tree
+    assert (package_share("pacts_ros") / "package.xml").is_file()  # from the ament index
+    assert (package_share("pacts_ros") / "launch" / "cube_packing.launch.yaml").is_file()
     path = write(tmp_path / "one.yaml", "launch:\n- node: {pkg: pacts_ros, exec: planner_node}\n")
     assert cli.main(["launch", str(path), "--print"]) == 0
     assert "planner_node-1:" in capsys.readouterr().out
@@ -112,9 +116,9 @@ def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path
         - node: {{pkg: {FAKE_PACKAGE}, exec: crasher}}
         - node: {{pkg: {FAKE_PACKAGE}, exec: stubborn}}
     """)
-    context = Context()
-    context.init([])
-    listener = Node("launch_listener", context=context, start_parameter_services=False)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    listener = rclpy.create_node("launch_listener", context=context)
     heard = []
     listener.create_subscription(msg_type("std_msgs/msg/String"), "/greetings",
                                  lambda m: heard.append(m.data), 10)
@@ -172,7 +176,36 @@ def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, 
     assert list(params) == ["sim_bridge", *skills, "planner"]
     assert params["sim_bridge"]["env"] == launch.split(".")[0]
     assert planner.items() <= params["planner"].items()
-    repo = package_share("pacts_ros").parent
     for skill in skills:
         assert params[skill]["skill"] == skill
-        assert (repo / params[skill]["checkpoint"] / "model.safetensors").is_file()
+        assert (shared_file(params[skill]["checkpoint"]) / "model.safetensors").is_file()
+
+
+def test_container_launch_holds_the_same_nodes_as_components(tmp_path):
+    share = package_share("pacts_ros") / "launch" / "cube_packing.launch.yaml"
+    separate = LaunchFile(share, {}, param_dir=tmp_path / "a").parse()
+    containers = LaunchFile(share, {"container": "true"}, param_dir=tmp_path / "b").parse()
+    assert [p.label for p in containers] == ["skill_container-1", "stack_container-2"]
+    components = {}
+    for process in containers:
+        assert process.cmd[4:7] == ["run", "pacts_ros", "component_container"]
+        loads, own = parse_loads(process.cmd[7:])
+        assert own == ["--ros-args", "-r", f"__node:={process.label.rsplit('-', 1)[0]}"]
+        for plugin, node_args in loads:
+            find_component(plugin)  # every plugin resolves to a class
+            name = node_args[node_args.index("-r") + 1].removeprefix("__node:=")
+            components[name] = (plugin, launched_parameters(argparse.Namespace(cmd=node_args)))
+    assert {n: params for n, (_, params) in components.items()} == \
+        {p.label.rsplit("-", 1)[0]: launched_parameters(p) for p in separate}
+    assert components["planner"][0] == "pacts_ros::PlannerNode"
+    assert components["sim_bridge"][0] == "sim_bridge::SimBridgeNode"
+
+
+@pytest.mark.parametrize("plugin, problem", [
+    ("SkillNode", "expected '<package>::<Class>'"),
+    ("no_such_pkg::X", "package 'no_such_pkg' is not installed"),
+    ("pacts_ros::Nope", "pacts_ros offers: pacts_ros::PlannerNode, pacts_ros::SkillNode"),
+])
+def test_unknown_components_are_named(plugin, problem):
+    with pytest.raises(ValueError, match=re.escape(problem)):
+        find_component(plugin)

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from dds_testing import Process, use_test_domain, wait_until
+from ros_testing import Process, use_test_domain, wait_until
 from pacts_core.data.episodes import EpisodeSource
 from pacts_core.data.windows import EpisodeArrays
 from pacts_core.training.config import RunConfig, TrainConfig
@@ -45,7 +45,7 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
     checkpoint = untrained_cube_skill(tmp_path)
     skills = tmp_path / "skills.yaml"
     skills.write_text("pack_red: {action: '(pack red)', node: pack_red}\n")
-    from pacts_ros.backend import rclpy
+    import rclpy
     from pacts_ros.graph_client import GraphClient
 
     processes = [

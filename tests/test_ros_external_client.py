@@ -32,7 +32,8 @@ def test_a_stock_rclpy_client_drives_the_stack(tmp_path):
             "/pack_yellow"} <= set(seen["nodes"]), seen
     assert seen["observations"] > 0
 
-    assert seen["service_goal"] == {"accepted": True, "plan": ["(pack red)"], "state": 3}, log
+    assert seen["service_goal"] == {"accepted": True, "plan": ["(pack red)"], "state": 3}, \
+        (seen, log)
 
     action = seen["action_goal"]
     assert action["accepted"] and action["status"] == SUCCEEDED and action["success"], action

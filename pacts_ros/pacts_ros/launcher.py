@@ -17,7 +17,6 @@ running unless it has `on_exit: shutdown`.
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 import shlex
@@ -31,6 +30,7 @@ from pathlib import Path
 from typing import IO, Any
 
 import yaml
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
 
 class LaunchError(ValueError):
@@ -53,24 +53,13 @@ class ProcessSpec:
 
 # ---- locating packages and files -----------------------------------------------------------
 def package_share(package: str) -> Path:
-    """The share directory of a package: an ament prefix, the source tree of an editable
-    install (the directory holding its package.xml), or this environment's share/."""
-    candidates = [Path(p) / "share" / package
-                  for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    spec = importlib.util.find_spec(package) if _is_identifier(package) else None
-    for location in (spec.submodule_search_locations or []) if spec is not None else []:
-        # An editable install's source tree (ament_python layout: package.xml next to the
-        # module directory, or at it when imported as a namespace) is newer than any copy.
-        candidates += [Path(location).resolve().parent, Path(location).resolve()]
-    candidates.append(Path(sys.prefix) / "share" / package)
-    for candidate in candidates:
-        if (candidate / "package.xml").is_file() or (candidate / "launch").is_dir():
-            return candidate
-    raise LaunchError(f"package {package!r} not found (no share directory, no source tree)")
-
-
-def _is_identifier(name: str) -> bool:
-    return name.isidentifier()
+    """The share directory of a package, from the ament index (AMENT_PREFIX_PATH), as ROS 2."""
+    try:
+        return Path(get_package_share_directory(package))
+    except PackageNotFoundError:
+        prefixes = os.environ.get("AMENT_PREFIX_PATH", "(unset)")
+        raise LaunchError(f"package {package!r} not found in the ament index "
+                          f"(AMENT_PREFIX_PATH={prefixes})") from None
 
 
 def find_launch_file(package: str, filename: str) -> Path:

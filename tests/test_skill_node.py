@@ -1,0 +1,107 @@
+"""Skill and planner nodes in this process: what they refuse (observations, parameter sets) and
+what they take, and an image-conditioned skill running in the receding-horizon loop."""
+
+import numpy as np
+import pytest
+import rclpy
+from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.inference import SkillPolicy
+from pacts_core.models.configs import (
+    APPROACHES,
+    DDPMConfig,
+    ObservationConfig,
+    UnetConfig,
+)
+from pacts_core.models.policies import make_policy
+from pacts_ros.nodes.skill_runner import SkillRunner, check_state_names
+from rclpy.parameter import Parameter
+from ros_testing import use_test_domain
+
+
+def camera_policy() -> SkillPolicy:
+    config = APPROACHES["pacts"](
+        horizon=8, action_dim=3, predicate_names=("(a)", "(b)"),
+        observation=ObservationConfig(state_dim=5, n_obs_steps=2, state_hidden_dims=(16,),
+                                      image_shape=(32, 32), crop_shape=(28, 28),
+                                      image_feature_dim=8),
+        backbone=UnetConfig(down_dims=(16, 32)), objective=DDPMConfig(num_inference_steps=2))
+    return SkillPolicy(make_policy(config), MinMaxNormalizer(-np.ones(5), np.ones(5)),
+                       MinMaxNormalizer(-np.ones(3), np.ones(3)),
+                       {"skill": "cam", "state_names": [f"s{i}" for i in range(5)]})
+
+
+def test_an_image_conditioned_skill_warms_up_and_samples_from_camera_frames():
+    runner = SkillRunner(camera_policy(), execute_steps=4)
+    runner.warm_up()  # with blank frames: the shape the checkpoint expects
+    runner.enable(True)
+    state = np.zeros(5, np.float32)
+    with pytest.raises(ValueError, match="needs camera images; none yet"):
+        runner.observe(state)
+    with pytest.raises(ValueError, match=r"camera image has shape \(16, 16, 3\).*\(32, 32, 3\)"):
+        runner.observe(state, np.zeros((16, 16, 3), np.uint8))
+    frame = np.random.default_rng(0).integers(0, 256, (32, 32, 3), dtype=np.uint8)
+    sample = runner.observe(state, frame)
+    assert sample.actions.shape == (8, 3) and sample.beliefs.shape == (8, 2)
+    assert len(runner.images) == 2  # the history is padded with the first frame
+
+
+@pytest.mark.parametrize("names, problem", [
+    (["s1", "s0", "s2"], "another order.*'s1' at position 0, expected 's0'"),
+    (["s0", "s1", "sx"], r"missing \['s2'\], unexpected \['sx'\]"),
+])
+def test_state_names_must_be_the_checkpoints(names, problem):
+    check_state_names(["s0", "s1", "s2"], ["s0", "s1", "s2"], "k")
+    check_state_names([], ["s0", "s1", "s2"], "k")  # an unnamed state is checked by length
+    with pytest.raises(ValueError, match=problem):
+        check_state_names(names, ["s0", "s1", "s2"], "k")
+
+
+@pytest.fixture()
+def ros_context():
+    use_test_domain()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.shutdown(context=context)
+
+
+def refused(node, name, value) -> str:
+    result = node.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful, f"{name}={value!r} was taken"
+    return result.reason
+
+
+def test_skill_node_parameters_take_effect_or_are_refused_with_a_reason(ros_context):
+    from pacts_ros.nodes.skill_node import SkillNode
+
+    node = SkillNode(context=ros_context, cli_args=[
+        "--ros-args", "-r", "__node:=pack_red", "-p", "checkpoint:=models/cube_packing/pack_red"])
+    try:
+        assert node.get_name() == "pack_red" and node.skill == "pack_red"
+        assert "read-only" in refused(node, "checkpoint", "models/cube_packing/pack_blue")
+        assert "execute_steps must be in [1, 16], got 17" in refused(node, "execute_steps", 17)
+        assert refused(node, "threshold", 1.5)  # outside the descriptor's range
+        assert node.set_parameters([Parameter("execute_steps", value=4)])[0].successful
+        assert node.runner.execute_steps == 4
+        assert node.get_parameter("execute_steps").value == 4
+        descriptor = node.describe_parameter("threshold")
+        assert descriptor.floating_point_range[0].to_value == 1.0 and descriptor.description
+    finally:
+        node.destroy_node()
+
+
+def test_planner_parameters_take_effect_or_are_refused_with_a_reason(ros_context):
+    from pacts_ros.nodes.planner_node import PlannerNode
+
+    node = PlannerNode(context=ros_context)
+    try:
+        assert node.set_parameters([Parameter("threshold", value=0.7)])[0].successful
+        assert node.executor_.config.threshold == 0.7
+        assert "threshold must lie in (0, 1), got 1.0" in refused(node, "threshold", 1.0)
+        assert node.executor_.config.threshold == 0.7  # a refused set changes nothing
+        assert "read-only" in refused(node, "domain", "pddl/push_barrier/domain.pddl")
+        assert refused(node, "debounce", 0)  # below the descriptor's range
+        assert refused(node, "max_replans", "many")  # wrong type
+        assert node.describe_parameter("state_source").read_only
+    finally:
+        node.destroy_node()
