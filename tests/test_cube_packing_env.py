@@ -237,3 +237,25 @@ def test_home_path_lets_go_and_returns_the_arm_to_its_start_pose(env):
     ok, message = bridge.home()
     bridge.close()
     assert not ok and "push_barrier has no home motion" in message
+
+
+def test_bridge_lines_a_late_chunk_up_with_its_observation_and_bridges_the_wait():
+    from sim_bridge.bridge import SimBridge
+
+    bridge = SimBridge("push_barrier")
+    try:
+        chunk = np.stack([np.full(2, 100.0 + i, np.float32) for i in range(16)])
+        observed = bridge.steps
+        for _ in range(3):  # the sampler took three control steps
+            bridge.tick()
+        bridge.apply_chunk(chunk, execute_steps=8, observed_step=observed)
+        assert bridge.queue[0][0] == 103.0  # the rows of steps already run are dropped
+        assert len(bridge.queue) == 13  # ... and the tail past execute_steps is kept
+        bridge.apply_chunk(chunk, execute_steps=8)  # unknown observation: taken from row 0
+        assert bridge.queue[0][0] == 100.0 and len(bridge.queue) == 16
+        bridge.apply_chunk(chunk, execute_steps=8, observed_step=observed - 100)
+        assert len(bridge.queue) == 1  # very late: only the last row is left
+        with pytest.raises(ValueError, match=r"execute_steps 17 is outside \[1, 16\]"):
+            bridge.apply_chunk(chunk, execute_steps=17)
+    finally:
+        bridge.close()

@@ -1,4 +1,7 @@
-# An action chunk sampled by a skill; the bridge executes the first execute_steps rows.
+# An action chunk sampled by a skill. header.stamp is that of the Observation it was sampled
+# from: row 0 is the command for the control step after that observation, so the robot drops
+# the rows of steps that ran while the chunk was computed. The skill samples its next chunk
+# after execute_steps rows; the rows past them bridge the wait for it.
 std_msgs/Header header
 string skill
 uint32 horizon

@@ -1,5 +1,5 @@
 """The robot stand-in without ROS: an environment that always runs at its control rate,
-executing the queued prefix of the last action chunk and otherwise holding its last command."""
+executing the last action chunk and otherwise holding its last command."""
 
 from collections import deque
 from dataclasses import dataclass
@@ -74,8 +74,13 @@ class SimBridge:
             self.steps, self.state, np.asarray(info["predicates"], bool), float(reward), image
         )
 
-    def apply_chunk(self, actions: np.ndarray, execute_steps: int) -> None:
-        """Replaces the queue with the first `execute_steps` actions of a chunk."""
+    def apply_chunk(self, actions: np.ndarray, execute_steps: int,
+                    observed_step: int | None = None) -> None:
+        """Replaces the queue with a chunk whose row 0 is the command for the step after
+        `observed_step` (the observation it was sampled from): rows for steps already run
+        while the chunk was computed are dropped. The rows past `execute_steps` are kept too:
+        they bridge the time the next chunk takes to arrive, so the robot never waits for the
+        sampler (a chunk arriving in time replaces them unused)."""
         dim = self.env.action_space.shape[0]
         if actions.ndim != 2 or actions.shape[1] != dim:
             raise ValueError(
@@ -83,7 +88,11 @@ class SimBridge:
             )
         if not np.all(np.isfinite(actions)):
             raise ValueError("action chunk contains NaN or infinity")
-        self.queue = deque(actions[: max(1, execute_steps)].astype(np.float32))
+        if not 1 <= execute_steps <= len(actions):
+            raise ValueError(f"execute_steps {execute_steps} is outside [1, {len(actions)}]")
+        late = 0 if observed_step is None else min(max(self.steps - observed_step, 0),
+                                                   len(actions) - 1)
+        self.queue = deque(actions[late:].astype(np.float32))
 
     def tick(self) -> BridgeTick:
         if self.queue:

@@ -3,6 +3,8 @@
 ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
 """
 
+from collections import OrderedDict
+
 import numpy as np
 from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
 from pacts_ros.params import declare
@@ -41,13 +43,17 @@ class SimBridgeNode(Node):
         self.create_service(Trigger, "/sim_bridge/reset", self.on_reset)
         self.create_service(Perturb, "/sim_bridge/perturb", self.on_perturb)
         self.create_service(Trigger, "/sim_bridge/home", self.on_home)
+        # Stamps of recent observations -> their step, to line up chunks sampled from them.
+        self.observed_steps: OrderedDict[tuple[int, int], int] = OrderedDict()
         period = 1.0 / (rate if rate > 0 else self.bridge.control_hz)
         self.create_timer(period, self.on_timer)
         self.get_logger().info(f"{env} at {1.0 / period:.0f} Hz, seed {seed}, camera {camera}")
 
     def on_action(self, msg) -> None:
         try:
-            self.bridge.apply_chunk(action_chunk_array(msg), int(msg.execute_steps))
+            stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            self.bridge.apply_chunk(action_chunk_array(msg), int(msg.execute_steps),
+                                    observed_step=self.observed_steps.get(stamp))
         except (MessageValidationError, ValueError) as exc:
             self.get_logger().error(f"ignored action chunk: {exc}")
 
@@ -56,6 +62,9 @@ class SimBridgeNode(Node):
 
     def publish(self, tick) -> None:
         stamp = self.get_clock().now().to_msg()
+        self.observed_steps[(stamp.sec, stamp.nanosec)] = tick.step
+        while len(self.observed_steps) > 100:
+            self.observed_steps.popitem(last=False)
         self.observation_pub.publish(
             Observation(
                 header=header(stamp, "world"),
@@ -99,7 +108,6 @@ class SimBridgeNode(Node):
         log = self.get_logger().info if response.success else self.get_logger().warn
         log(f"perturb {request.kind!r}: {response.message}")
         return response
-
 
     def close(self) -> None:
         self.bridge.close()

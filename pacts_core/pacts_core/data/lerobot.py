@@ -1,6 +1,7 @@
 """LeRobot v3.0 datasets read and written with pyarrow, pandas and av (no `lerobot` import).
 
-Layout and field names follow ../shared/lerobot-v3.md; docs/lerobot.md says what is covered.
+Layout and field names follow the LeRobot v3.0 format (codebase_version "v3.0");
+docs/lerobot.md says what is covered.
 """
 
 from __future__ import annotations

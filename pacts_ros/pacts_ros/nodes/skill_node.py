@@ -135,7 +135,8 @@ class SkillNode(Node):
             return
         if sample is None:
             return
-        stamp = self.get_clock().now().to_msg()
+        # Stamped as the observation they were sampled from: the robot lines the chunk up.
+        stamp = msg.header.stamp
         policy = self.runner.policy
         horizon, dim = sample.actions.shape
         self.action_pub.publish(
