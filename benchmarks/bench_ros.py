@@ -144,7 +144,7 @@ class StackClient(Node):
     def spin_until(self, done, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
-            rclpy.spin_once(self, timeout_sec=0.01)
+            rclpy.spin_once(self, timeout_sec=0.02)
         return done()
 
     def call(self, client, request, timeout: float = 10.0):
@@ -183,7 +183,9 @@ def stack_run(container: bool, goals: list[str], out: Path) -> dict:
         for goal in goals:
             client.call(client.reset_sim, Trigger.Request())
             client.call(client.reset_state, Trigger.Request())
-            client.spin_until(lambda: False, 1.0)
+            # Past the planner's step_pause_s (2 s, the arm's way home): a goal sent sooner
+            # waits for it, which is the robot's time, not the stack's latency.
+            client.spin_until(lambda: False, 3.0)
             client.actions.clear()
             sent = time.monotonic()
             response = client.call(client.set_goal, SetGoal.Request(goal=goal))
@@ -226,7 +228,8 @@ def main() -> int:
             "rclpy_over_pipe": round(ros.get(ratio_key, float("nan"))
                                      / max(pipe.get(ratio_key, float("nan")), 1e-9), 2)}
     goals = ["(packed red)", "(packed blue)", "(packed yellow)"]
-    out = args.out.parent
+    out = REPO / "outputs" / "bench_ros"  # the stacks' launch logs
+    out.mkdir(parents=True, exist_ok=True)
     for container in tqdm([False, True], desc="stack"):
         report["stack"].append(stack_run(container, goals, out))
     separate, composed = report["stack"]

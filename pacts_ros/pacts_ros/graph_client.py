@@ -9,7 +9,7 @@ import numpy as np
 
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 from pacts_ros.interfaces import msg_type
 
@@ -103,7 +103,8 @@ class GraphClient(Node):
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
         self.create_subscription(Observation, "/observation", self.on_observation, 10)
         if recording is not None:
-            self.create_subscription(Image, "/camera/image_raw", self.on_image, 10)
+            self.create_subscription(Image, "/camera/image_raw", self.on_image,
+                                     qos_profile_sensor_data)
             for skill in skills:
                 self.create_subscription(PredicateBeliefs, f"/{skill}/beliefs", self.on_beliefs, 10)
         self.set_goal_client = self.create_client(SetGoal, "/planner/set_goal")

@@ -23,6 +23,9 @@ Trigger = msg_type("std_srvs/srv/Trigger")
 
 
 class SimBridgeNode(Node):
+    # The simulator and its EGL context belong to one thread: all callbacks run on it.
+    spin_on_own_thread = True
+
     def __init__(self, **node_options):
         super().__init__("sim_bridge", **node_options)
         env = declare(self, "env", "cube_packing", "simulator: cube_packing | push_barrier",
