@@ -27,13 +27,14 @@ import time
 from pathlib import Path
 
 import rclpy
-from pacts_interfaces.msg import ActionChunk, PlanStatus
-from pacts_interfaces.srv import SetGoal
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage
 from std_srvs.srv import SetBool, Trigger
 from tqdm import tqdm
+
+from pacts_interfaces.msg import ActionChunk, PlanStatus
+from pacts_interfaces.srv import SetGoal
 
 REPO = Path(__file__).resolve().parents[1]
 SIZES = {"1 KB": 1024, "100 KB": 100 * 1024}

@@ -9,13 +9,14 @@ import sys
 import time
 
 import rclpy
-from pacts_interfaces.action import ExecuteGoal
-from pacts_interfaces.msg import ActionChunk, Observation, PlanStatus
-from pacts_interfaces.srv import SetGoal
 from rclpy.action import ActionClient
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import SetBool
+
+from pacts_interfaces.action import ExecuteGoal
+from pacts_interfaces.msg import ActionChunk, Observation, PlanStatus
+from pacts_interfaces.srv import SetGoal
 
 TERMINAL = (PlanStatus.SUCCEEDED, PlanStatus.FAILED, PlanStatus.CANCELED)
 

@@ -10,8 +10,8 @@ import textwrap
 import threading
 
 import pytest
-import yaml
 import rclpy
+import yaml
 from pacts_ros.interfaces import msg_type
 from pacts_ros.launcher import LaunchError, LaunchFile, package_share
 from pacts_ros.nodes.component_container import find_component, parse_loads

@@ -6,11 +6,11 @@ import sys
 
 import numpy as np
 import pytest
-from ros_testing import Process, use_test_domain, wait_until
 from pacts_core.data.episodes import EpisodeSource
 from pacts_core.data.windows import EpisodeArrays
 from pacts_core.training.config import RunConfig, TrainConfig
 from pacts_core.training.run import trainer_from_source
+from ros_testing import Process, use_test_domain, wait_until
 
 PREDICATES = ["(holding red)", "(holding green)", "(holding blue)", "(holding yellow)",
               "(packed red)", "(packed green)", "(packed blue)", "(packed yellow)",

@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 
-
 class UnknownInterfaceError(LookupError):
     """A type name that no installed interface package defines."""
 

@@ -189,7 +189,7 @@ class PlannerNode(Node):
             serial = self.goal_serial
         while True:
             with self.changed:
-                self.changed.wait_for(lambda: self.status_count > seen
+                self.changed.wait_for(lambda seen=seen: self.status_count > seen
                                       or goal_handle.is_cancel_requested
                                       or self.goal_serial != serial, timeout=self.period_s)
                 if self.goal_serial != serial:
