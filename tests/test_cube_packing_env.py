@@ -239,7 +239,7 @@ def test_home_path_lets_go_and_returns_the_arm_to_its_start_pose(env):
     assert not ok and "push_barrier has no home motion" in message
 
 
-def test_bridge_lines_a_late_chunk_up_with_its_observation_and_bridges_the_wait():
+def test_bridge_lines_a_late_chunk_up_with_the_observation_it_was_sampled_from():
     from sim_bridge.bridge import SimBridge
 
     bridge = SimBridge("push_barrier")
@@ -249,12 +249,12 @@ def test_bridge_lines_a_late_chunk_up_with_its_observation_and_bridges_the_wait(
         for _ in range(3):  # the sampler took three control steps
             bridge.tick()
         bridge.apply_chunk(chunk, execute_steps=8, observed_step=observed)
-        assert bridge.queue[0][0] == 103.0  # the rows of steps already run are dropped
-        assert len(bridge.queue) == 13  # ... and the tail past execute_steps is kept
+        queued = [row[0] for row in bridge.queue]
+        assert queued == [103.0 + i for i in range(8)]  # rows of steps already run: skipped
         bridge.apply_chunk(chunk, execute_steps=8)  # unknown observation: taken from row 0
-        assert bridge.queue[0][0] == 100.0 and len(bridge.queue) == 16
+        assert bridge.queue[0][0] == 100.0 and len(bridge.queue) == 8
         bridge.apply_chunk(chunk, execute_steps=8, observed_step=observed - 100)
-        assert len(bridge.queue) == 1  # very late: only the last row is left
+        assert [row[0] for row in bridge.queue] == [115.0]  # very late: the last row only
         with pytest.raises(ValueError, match=r"execute_steps 17 is outside \[1, 16\]"):
             bridge.apply_chunk(chunk, execute_steps=17)
     finally:

@@ -105,3 +105,13 @@ def test_planner_parameters_take_effect_or_are_refused_with_a_reason(ros_context
         assert node.describe_parameter("state_source").read_only
     finally:
         node.destroy_node()
+
+
+def test_a_skill_samples_ahead_of_its_last_rows():
+    runner = SkillRunner(camera_policy(), execute_steps=4, sample_ahead=1)
+    runner.enable(True)
+    frame = np.zeros((32, 32, 3), np.uint8)
+    sampled = [runner.observe(np.zeros(5, np.float32), frame) is not None for _ in range(7)]
+    assert sampled == [True, False, False, True, False, False, True]  # every 4 - 1 steps
+    with pytest.raises(ValueError, match=r"sample_ahead_steps must be in \[0, 3\]"):
+        SkillRunner(camera_policy(), execute_steps=4, sample_ahead=4)

@@ -76,11 +76,10 @@ class SimBridge:
 
     def apply_chunk(self, actions: np.ndarray, execute_steps: int,
                     observed_step: int | None = None) -> None:
-        """Replaces the queue with a chunk whose row 0 is the command for the step after
-        `observed_step` (the observation it was sampled from): rows for steps already run
-        while the chunk was computed are dropped. The rows past `execute_steps` are kept too:
-        they bridge the time the next chunk takes to arrive, so the robot never waits for the
-        sampler (a chunk arriving in time replaces them unused)."""
+        """Replaces the queue with `execute_steps` rows of a chunk whose row 0 is the command
+        for the step after `observed_step` (the observation it was sampled from): the rows of
+        steps that ran while the chunk was computed are skipped, so a skill that samples
+        ahead (before its previous rows run out) keeps the robot moving without a pause."""
         dim = self.env.action_space.shape[0]
         if actions.ndim != 2 or actions.shape[1] != dim:
             raise ValueError(
@@ -92,7 +91,7 @@ class SimBridge:
             raise ValueError(f"execute_steps {execute_steps} is outside [1, {len(actions)}]")
         late = 0 if observed_step is None else min(max(self.steps - observed_step, 0),
                                                    len(actions) - 1)
-        self.queue = deque(actions[late:].astype(np.float32))
+        self.queue = deque(actions[late:late + execute_steps].astype(np.float32))
 
     def tick(self) -> BridgeTick:
         if self.queue:

@@ -13,7 +13,12 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
 from pacts_ros.interfaces import msg_type
-from pacts_ros.nodes.skill_runner import SkillRunner, check_execute_steps, check_state_names
+from pacts_ros.nodes.skill_runner import (
+    SkillRunner,
+    check_execute_steps,
+    check_sample_ahead,
+    check_state_names,
+)
 from pacts_ros.params import apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
@@ -27,7 +32,7 @@ DiagnosticArray = msg_type("diagnostic_msgs/msg/DiagnosticArray")
 DiagnosticStatus = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
 KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 Header = msg_type("std_msgs/msg/Header")
-LIVE = ("sampler_steps", "execute_steps", "threshold")
+LIVE = ("sampler_steps", "execute_steps", "sample_ahead_steps", "threshold")
 # Skills of one container compile one after another rather than thrash two cores together.
 _COMPILE_LOCK = threading.Lock()
 
@@ -44,6 +49,10 @@ class SkillNode(Node):
         execute_steps = declare(self, "execute_steps", 8,
                                 "actions of each chunk executed before the next sample",
                                 bounds=(1, 1024))
+        # Two steps (100 ms at 20 Hz) cover a traced sample on these CPUs.
+        sample_ahead = declare(self, "sample_ahead_steps", 2,
+                               "observations before a chunk's rows run out to sample the next",
+                               bounds=(0, 1024))
         self.threshold = declare(self, "threshold", 0.5,
                                  "a belief >= threshold is published as true in next_state",
                                  bounds=(0.0, 1.0))
@@ -58,7 +67,7 @@ class SkillNode(Node):
                 f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
                 "skill_node runs PACTS skills (actions and beliefs)"
             )
-        self.runner = SkillRunner(policy, execute_steps=execute_steps)
+        self.runner = SkillRunner(policy, execute_steps=execute_steps, sample_ahead=sample_ahead)
         self.runner.warm_up(calls=1)
         # Serving starts on the eager model; the TorchScript one (about 2x faster) replaces it
         # once traced and warmed up, so start-up does not wait for tracing.
@@ -100,12 +109,13 @@ class SkillNode(Node):
 
     def reconfigure(self, changes: dict) -> None:
         """Live parameters, checked as a whole before any takes effect."""
-        if "execute_steps" in changes:
-            check_execute_steps(changes["execute_steps"], self.runner.policy.horizon)
+        execute_steps = changes.get("execute_steps", self.runner.execute_steps)
+        sample_ahead = changes.get("sample_ahead_steps", self.runner.sample_ahead)
+        check_execute_steps(execute_steps, self.runner.policy.horizon)
+        check_sample_ahead(sample_ahead, execute_steps)
         if "threshold" in changes and not 0.0 < changes["threshold"] < 1.0:
             raise ValueError(f"threshold must lie in (0, 1), got {changes['threshold']}")
-        if "execute_steps" in changes:
-            self.runner.execute_steps = changes["execute_steps"]
+        self.runner.execute_steps, self.runner.sample_ahead = execute_steps, sample_ahead
         if "threshold" in changes:
             self.threshold = changes["threshold"]
         if changes.get("sampler_steps", 0) > 0:
@@ -164,6 +174,7 @@ class SkillNode(Node):
 
     def publish_diagnostics(self) -> None:
         now = time.monotonic()
+        runner = self.runner
         recent = [t for t in self.sample_times if now - t <= 5.0]
         self.sample_times = recent
         latencies, self.latencies = self.latencies[-50:], []
@@ -172,7 +183,9 @@ class SkillNode(Node):
             "compiled": str(self.compiled),
             "samples": str(self.runner.samples),
             "sample_rate_hz": f"{len(recent) / 5.0:.2f}",
-            "control_rate_hz": f"{len(recent) * self.runner.execute_steps / 5.0:.2f}",
+            # each sample covers the steps until the next one
+            "control_rate_hz":
+                f"{len(recent) * (runner.execute_steps - runner.sample_ahead) / 5.0:.2f}",
         }
         if latencies:
             values["inference_ms_median"] = f"{1000 * float(np.median(latencies)):.2f}"

@@ -18,12 +18,16 @@ class SkillSample:
 
 
 class SkillRunner:
-    """Samples a new chunk when enabled, right away and then every `execute_steps` observations.
-    An image-conditioned policy also needs the newest camera frame with every observation."""
+    """Samples a new chunk when enabled, right away and then every `execute_steps` observations,
+    or `sample_ahead` observations sooner, so the chunk arrives before the robot runs out of
+    rows (the robot skips the rows of the steps that ran meanwhile). An image-conditioned
+    policy also needs the newest camera frame with every observation."""
 
-    def __init__(self, policy: SkillPolicy, execute_steps: int = 8, seed: int = 0):
+    def __init__(self, policy: SkillPolicy, execute_steps: int = 8, seed: int = 0,
+                 sample_ahead: int = 0):
         self.policy = policy
         self.execute_steps = check_execute_steps(execute_steps, policy.horizon)
+        self.sample_ahead = check_sample_ahead(sample_ahead, self.execute_steps)
         self.history: deque[np.ndarray] = deque(maxlen=policy.n_obs_steps)
         self.images: deque[np.ndarray] = deque(maxlen=policy.n_obs_steps)
         self.enabled = False
@@ -71,7 +75,7 @@ class SkillRunner:
             _push(self.images, image)
         _push(self.history, state)
         self.since_sample += 1
-        if not self.enabled or self.since_sample < self.execute_steps:
+        if not self.enabled or self.since_sample < self.execute_steps - self.sample_ahead:
             return None
         start = time.perf_counter()
         images = np.stack(self.images) if self.needs_images else None
@@ -86,6 +90,13 @@ def check_execute_steps(execute_steps: int, horizon: int) -> int:
     if not 1 <= execute_steps <= horizon:
         raise ValueError(f"execute_steps must be in [1, {horizon}], got {execute_steps}")
     return execute_steps
+
+
+def check_sample_ahead(sample_ahead: int, execute_steps: int) -> int:
+    if not 0 <= sample_ahead < execute_steps:
+        raise ValueError(f"sample_ahead_steps must be in [0, {execute_steps - 1}] (below "
+                         f"execute_steps), got {sample_ahead}")
+    return sample_ahead
 
 
 def check_state_names(names: list[str], expected: list[str], skill: str) -> None:
