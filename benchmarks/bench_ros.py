@@ -9,8 +9,9 @@ Run: .venv/bin/python -P benchmarks/bench_ros.py [--seconds S] [--out docs/resul
 2. Start-up of the composed cube-packing stack until a client sees /planner/set_goal, the
    ExecuteGoal action and every skill's ~/enable: six processes (container:=false) against
    the two component containers (container:=true), on the same machine in one command.
-3. On the containers: goal call -> first /action message, and the rate at which actions
-   reach the robot while a skill runs (chunks x execute_steps per second; the env runs 20 Hz).
+3. On both: goal call -> first /action message, and the skill loop rate at the robot: control
+   steps per second that ran a skill's row rather than a held command, from sim_bridge's
+   /diagnostics, over the seconds a skill ran (the env runs at 20 Hz).
 Targets (issue 16): goal -> first action <= 200 ms, stack ready <= 12 s in a container,
 skill loop >= 20 Hz.
 """
@@ -27,6 +28,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage
@@ -126,7 +128,9 @@ class StackClient(Node):
     def __init__(self):
         super().__init__("bench_client")
         self.actions: list[tuple[float, int]] = []
+        self.robot_rates: list[tuple[float, float]] = []  # (time, commanded steps per second)
         self.status = None
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
         self.create_subscription(ActionChunk, "/action",
                                  lambda m: self.actions.append((time.monotonic(),
                                                                 m.execute_steps)), 10)
@@ -138,6 +142,12 @@ class StackClient(Node):
         self.reset_state = self.create_client(Trigger, "/planner/reset_state")
         self.reset_sim = self.create_client(Trigger, "/sim_bridge/reset")
         self.enable = [self.create_client(SetBool, f"/{s}/enable") for s in SKILLS]
+
+    def on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if status.hardware_id == "sim_bridge":
+                values = {kv.key: kv.value for kv in status.values}
+                self.robot_rates.append((time.monotonic(), float(values["commanded_rate_hz"])))
 
     def ready(self) -> bool:
         return self.set_goal.service_is_ready() and all(c.service_is_ready() for c in self.enable)
@@ -196,12 +206,13 @@ def stack_run(container: bool, goals: list[str], out: Path) -> dict:
                               and client.status.state in (3, 4, 5), 60.0)
             if client.actions:
                 firsts.append(1e3 * (client.actions[0][0] - sent))
-                span = client.actions[-1][0] - client.actions[0][0]
-                executed = sum(n for _, n in client.actions[:-1])
-                rates.append(executed / max(span, 1e-9))
+                # whole seconds inside the skill's run (the first and last are partial)
+                start, end = client.actions[0][0] + 1.0, client.actions[-1][0]
+                rates += [rate for at, rate in client.robot_rates if start <= at <= end]
         result["goal_to_first_action_ms"] = [round(f, 1) for f in firsts]
         result["goal_to_first_action_ms_median"] = round(statistics.median(firsts), 1)
         result["skill_loop_hz_median"] = round(statistics.median(rates), 1)
+        result["skill_loop_hz_min"] = min(rates)
     finally:
         client.destroy_node()
         result["exit_code"] = stop_stack(stack)

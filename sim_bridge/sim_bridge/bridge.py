@@ -43,6 +43,7 @@ class SimBridge:
         self.env = gym.make(ENV_IDS[env_name], obs_type="pixels_state" if camera else "state")
         self.unwrapped = self.env.unwrapped
         self.queue: deque[np.ndarray] = deque()
+        self.commanded_steps = 0
         self.episode = 0
         self.reset()
 
@@ -96,6 +97,7 @@ class SimBridge:
     def tick(self) -> BridgeTick:
         if self.queue:
             self.command = self.queue.popleft()
+            self.commanded_steps += 1  # a step driven by a chunk's row, not a held command
         obs, reward, _, _, info = self.env.step(self.command)
         self.steps += 1
         self._set_obs(obs, info, reward)

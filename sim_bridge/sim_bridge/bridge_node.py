@@ -20,6 +20,9 @@ ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
 Perturb = msg_type("pacts_interfaces/srv/Perturb")
 Image = msg_type("sensor_msgs/msg/Image")
 Trigger = msg_type("std_srvs/srv/Trigger")
+DiagnosticArray = msg_type("diagnostic_msgs/msg/DiagnosticArray")
+DiagnosticStatus = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
+KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 
 
 class SimBridgeNode(Node):
@@ -50,6 +53,10 @@ class SimBridgeNode(Node):
         self.observed_steps: OrderedDict[tuple[int, int], int] = OrderedDict()
         period = 1.0 / (rate if rate > 0 else self.bridge.control_hz)
         self.create_timer(period, self.on_timer)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.ticks = 0
+        self.counted = (0, 0)  # (ticks, commanded steps) at the last diagnostics
+        self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(f"{env} at {1.0 / period:.0f} Hz, seed {seed}, camera {camera}")
 
     def on_action(self, msg) -> None:
@@ -61,6 +68,7 @@ class SimBridgeNode(Node):
             self.get_logger().error(f"ignored action chunk: {exc}")
 
     def on_timer(self) -> None:
+        self.ticks += 1
         self.publish(self.bridge.tick())
 
     def publish(self, tick) -> None:
@@ -95,6 +103,20 @@ class SimBridgeNode(Node):
                     data=np.ascontiguousarray(tick.image).reshape(-1),
                 )
             )
+
+    def publish_diagnostics(self) -> None:
+        """Control steps per second, and how many of them ran a chunk's row (the rest held
+        the last command: no skill running, or its chunk came late)."""
+        steps, commanded = self.ticks, self.bridge.commanded_steps
+        values = {"control_rate_hz": str(steps - self.counted[0]),
+                  "commanded_rate_hz": str(commanded - self.counted[1]),
+                  "queued_rows": str(len(self.bridge.queue))}
+        self.counted = (steps, commanded)
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name="sim_bridge: robot",
+                                  message=self.bridge.env_name, hardware_id="sim_bridge",
+                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        self.diagnostics_pub.publish(DiagnosticArray(
+            header=header(self.get_clock().now().to_msg(), ""), status=[status]))
 
     def on_reset(self, request, response):
         self.bridge.reset()
