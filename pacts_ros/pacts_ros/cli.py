@@ -1,21 +1,33 @@
-"""`pacts-ros`: the ros2 CLI verbs for the rclpy-free path (run, launch, node, topic, service,
-param, bag). Every verb talks DDS directly, so it also sees rclpy nodes on rmw_cyclonedds."""
+"""`pacts-ros`: the ros2 CLI verbs (run, launch, node, topic, service, action, param, interface,
+bag) over rclpy, for machines where ros2cli and rosbag2 are absent (ROS 2 from PyPI wheels).
+Arguments and output follow ros2's, so habits and scripts carry over."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from . import cli_bag, cli_launch, cli_node, cli_param, cli_run, cli_service, cli_topic
+from . import (
+    cli_action,
+    cli_bag,
+    cli_interface,
+    cli_launch,
+    cli_node,
+    cli_param,
+    cli_run,
+    cli_service,
+    cli_topic,
+)
 from .cli_common import CliError
 
-VERBS = (cli_run, cli_launch, cli_node, cli_topic, cli_service, cli_param, cli_bag)
+VERBS = (cli_run, cli_launch, cli_node, cli_topic, cli_service, cli_action, cli_param,
+         cli_interface, cli_bag)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="pacts-ros", description="ROS 2 command line verbs over pacts_ros.dds"
-    )
+        prog="pacts-ros",
+        description="The ros2 command line verbs over rclpy, where ros2cli is absent")
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
     for module in VERBS:
         module.register(verbs)

@@ -1,0 +1,169 @@
+"""`pacts-ros action list|info|send_goal`, with ros2 action's arguments and output; a goal runs
+through rclpy.action.ActionClient, and Ctrl-C cancels it before exiting."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
+from rclpy.action.graph import (
+    get_action_client_names_and_types_by_node,
+    get_action_names_and_types,
+    get_action_server_names_and_types_by_node,
+)
+
+from .cli_common import (
+    CliError,
+    add_spin_time,
+    cli_node,
+    full_name,
+    load_interface,
+    message_to_yaml,
+    parse_yaml_values,
+    set_message_fields,
+    settle,
+    spin_until,
+    stamp_now,
+    wait_future,
+)
+
+STATUS_NAMES = {
+    GoalStatus.STATUS_UNKNOWN: "UNKNOWN",
+    GoalStatus.STATUS_ACCEPTED: "ACCEPTED",
+    GoalStatus.STATUS_EXECUTING: "EXECUTING",
+    GoalStatus.STATUS_CANCELING: "CANCELING",
+    GoalStatus.STATUS_SUCCEEDED: "SUCCEEDED",
+    GoalStatus.STATUS_CANCELED: "CANCELED",
+    GoalStatus.STATUS_ABORTED: "ABORTED",
+}
+
+
+def register(verbs: Any) -> None:
+    parser = verbs.add_parser("action", help="inspect actions and send goals")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    listing = commands.add_parser("list", help="output a list of action names")
+    listing.add_argument("-t", "--show-types", action="store_true",
+                         help="additionally show the action type")
+    listing.add_argument("-c", "--count-actions", action="store_true",
+                         help="only display the number of actions discovered")
+    add_spin_time(listing)
+    listing.set_defaults(func=list_actions)
+
+    info = commands.add_parser("info", help="print information about an action")
+    info.add_argument("action_name", help="name of the ROS action to get info (e.g. "
+                      "'/fibonacci')")
+    info.add_argument("-t", "--show-types", action="store_true",
+                      help="additionally show the action type")
+    info.add_argument("-c", "--count", action="store_true",
+                      help="only display the number of action clients and action servers")
+    add_spin_time(info)
+    info.set_defaults(func=action_info)
+
+    send = commands.add_parser("send_goal", help="send an action goal")
+    send.add_argument("action_name", help="name of the ROS action (e.g. '/fibonacci')")
+    send.add_argument("action_type", help="type of the ROS action (e.g. "
+                      "'example_interfaces/action/Fibonacci')")
+    send.add_argument("goal", nargs="?", default="{}",
+                      help="goal request values in YAML format (e.g. '{order: 10}')")
+    send.add_argument("-f", "--feedback", action="store_true", help="echo feedback messages "
+                      "for the goal")
+    send.add_argument("--wait", type=float, default=5.0,
+                      help="seconds to wait for an action server (default %(default)s)")
+    send.add_argument("--timeout", type=float, default=None,
+                      help="seconds to wait for the result (default: as long as it takes)")
+    send.set_defaults(func=send_goal)
+
+
+def list_actions(args: argparse.Namespace, _extra: list[str]) -> int:
+    with cli_node("action") as node:
+        settle(node, args.spin_time)
+        found = sorted(get_action_names_and_types(node))
+    if args.count_actions:
+        print(len(found))
+        return 0
+    for name, types in found:
+        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def action_info(args: argparse.Namespace, _extra: list[str]) -> int:
+    name = full_name(args.action_name, "action")
+    with cli_node("action") as node:
+        settle(node, args.spin_time)
+        clients, servers = [], []
+        for node_name, namespace in node.get_node_names_and_namespaces():
+            full = namespace.rstrip("/") + "/" + node_name
+            for found, types in get_action_client_names_and_types_by_node(
+                    node, node_name, namespace):
+                if found == name:
+                    clients.append((full, types))
+            for found, types in get_action_server_names_and_types_by_node(
+                    node, node_name, namespace):
+                if found == name:
+                    servers.append((full, types))
+    print(f"Action: {name}")
+    for title, endpoints in (("Action clients", clients), ("Action servers", servers)):
+        print(f"{title}: {len(endpoints)}")
+        if not args.count:
+            for full, types in sorted(endpoints):
+                print(f"    {full} [{', '.join(types)}]" if args.show_types else f"    {full}")
+    return 0
+
+
+def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
+    name = full_name(args.action_name, "action")
+    action = load_interface(args.action_type, "action")
+    goal = action.Goal()
+    stampers = set_message_fields(goal, parse_yaml_values(args.goal, "the goal"))
+    with cli_node("send_goal") as node:
+        client = ActionClient(node, action, name)
+        handle = None
+        try:
+            print("Waiting for an action server to become available...", flush=True)
+            if not spin_until(node, client.server_is_ready, args.wait):
+                raise CliError(f"no action server for {name} of type {args.action_type} "
+                               f"(waited {args.wait:g} s)")
+            stamp_now(stampers)
+            print(f"Sending goal:\n     {message_to_yaml(goal)}", flush=True)
+            feedback = _print_feedback if args.feedback else None
+            handle = wait_future(node, client.send_goal_async(goal, feedback), 10.0,
+                                 f"the goal sent to {name}")
+            if not handle.accepted:
+                print("Goal was rejected.", flush=True)
+                handle = None
+                return 0
+            print(f"Goal accepted with ID: {bytes(handle.goal_id.uuid).hex()}\n", flush=True)
+            result = wait_future(node, handle.get_result_async(), args.timeout,
+                                 f"the result of the goal sent to {name}")
+            handle = None  # done: nothing to cancel any more
+            if args.feedback:  # feedback sent just before the result can come in after it
+                for _ in range(5):
+                    node.executor.spin_once(timeout_sec=0.02)
+            print(f"Result:\n    {message_to_yaml(result.result)}", flush=True)
+            print(f"Goal finished with status: {STATUS_NAMES.get(result.status, result.status)}",
+                  flush=True)
+            return 0
+        finally:
+            if handle is not None and handle.status in (GoalStatus.STATUS_ACCEPTED,
+                                                        GoalStatus.STATUS_EXECUTING,
+                                                        GoalStatus.STATUS_UNKNOWN):
+                _cancel(node, handle)
+            client.destroy()
+
+
+def _print_feedback(feedback: Any) -> None:
+    print(f"Feedback:\n    {message_to_yaml(feedback.feedback)}", flush=True)
+
+
+def _cancel(node: Any, handle: Any) -> None:
+    """What ros2 action send_goal does on Ctrl-C (or a timeout): cancel the goal it sent."""
+    print("Canceling goal...", flush=True)
+    response = wait_future(node, handle.cancel_goal_async(), 5.0, "the cancel request")
+    canceling = list(response.goals_canceling)
+    if len(canceling) != 1 or bytes(canceling[0].goal_id.uuid) != bytes(handle.goal_id.uuid):
+        print(f"Failed to cancel goal (return code {response.return_code})", flush=True)
+        return
+    print("Goal canceled.", flush=True)
