@@ -26,9 +26,6 @@ KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 
 
 class SimBridgeNode(Node):
-    # The simulator and its EGL context belong to one thread: all callbacks run on it.
-    spin_on_own_thread = True
-
     def __init__(self, **node_options):
         super().__init__("sim_bridge", **node_options)
         env = declare(self, "env", "cube_packing", "simulator: cube_packing | push_barrier",

@@ -6,20 +6,19 @@ ros2 action send_goal -f /planner/execute_goal pacts_interfaces/action/ExecuteGo
     "{goal: '(packed red)'}"
 
 One goal runs at a time. A new goal, by service or action, preempts the running one: an
-action goal that is preempted ends ABORTED with the message "preempted by goal ...".
+action goal that is preempted ends ABORTED with the message "preempted by goal ...". All
+callbacks run on one thread (the action's is a coroutine), so the executor needs no lock.
 """
 
-import threading
 import time
-from collections import deque
 
 import yaml
 from pacts_core.planning import Executor, ExecutorConfig, PlanningError, PlanningProblem
 from pacts_core.planning.events import EventKind, PlanState
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 
 from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
@@ -56,6 +55,22 @@ def parse_skills(text: str) -> dict[str, dict[str, str]]:
             raise ValueError(f"skill '{skill}' has no 'action' (a ground PDDL action)")
         skills[str(skill)] = {"action": str(spec["action"]), "node": str(spec.get("node", skill))}
     return skills
+
+
+class ActionGoal:
+    """An ExecuteGoal goal in progress; `ended` resolves to its result when it ends."""
+
+    def __init__(self, handle, result):
+        self.handle, self.result = handle, result
+        self.ended = Future()
+
+    def end(self, success: bool | None, message: str) -> None:
+        """Succeed (True), abort (False) or, for a cancel it was asked for, cancel (None)."""
+        if self.ended.done():
+            return
+        {True: self.handle.succeed, False: self.handle.abort,
+         None: self.handle.canceled}[success]()
+        self.ended.set_result(self.result(bool(success), message))
 
 
 class PlannerNode(Node):
@@ -111,14 +126,7 @@ class PlannerNode(Node):
             config=config,
             oracle=(lambda: self.oracle) if config.state_source == "oracle" else None,
         )
-        # The executor is driven from the tick timer, the services and the action's threads.
-        self.lock = threading.RLock()
-        self.changed = threading.Condition(self.lock)
-        self.goal_serial = 0  # counts goals, so an action goal knows when it was preempted
-        # The newest statuses published, numbered, read by action goals as their feedback.
-        self.statuses: deque[tuple[int, object]] = deque(maxlen=1000)
-        self.status_count = 0
-        self.period_s = 1.0 / tick_hz
+        self.action_goal: ActionGoal | None = None  # the ExecuteGoal goal running, if any
         # Latched, and deep enough that a burst of events in one tick reaches every reader.
         status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -130,11 +138,10 @@ class PlannerNode(Node):
         self.action_server = ActionServer(
             self, ExecuteGoal, "/planner/execute_goal", execute_callback=self.execute_goal,
             goal_callback=lambda _goal: GoalResponse.ACCEPT,
-            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
-            callback_group=ReentrantCallbackGroup())
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT)
         self.add_on_set_parameters_callback(
             lambda params: apply_changes(params, LIVE, self.reconfigure))
-        self.create_timer(self.period_s, self.on_tick)
+        self.create_timer(1.0 / tick_hz, self.on_tick)
         self.publish_status("ready")
         self.get_logger().info(
             f"planner ready: {len(skills)} skills, engine {config.engine}, "
@@ -142,8 +149,7 @@ class PlannerNode(Node):
         )
 
     def reconfigure(self, changes: dict) -> None:
-        with self.lock:
-            self.executor_.reconfigure(**changes)
+        self.executor_.reconfigure(**changes)
         self.get_logger().info(f"parameters changed: {changes}")
 
     def on_oracle(self, msg) -> None:
@@ -154,65 +160,40 @@ class PlannerNode(Node):
             return
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
 
-    def start_goal(self, goal: str) -> tuple[list[str], int]:
-        """Plan for `goal` and start it (preempting any running goal); returns the plan and the
-        number of the goal's first status. Raises PlanningError."""
-        with self.lock:
-            plan = self.executor_.set_goal(goal, now=time.monotonic())
-            self.goal_serial += 1
-            first = self.status_count
-            self.get_logger().info(f"goal {goal}: plan {' '.join(plan) or '(holds already)'}")
-            self.flush(self.executor_.tick(time.monotonic()))
-            return plan, first
+    def start_goal(self, goal: str) -> list[str]:
+        """Plan for `goal` and start it, preempting the running goal; raises PlanningError."""
+        plan = self.executor_.set_goal(goal, now=time.monotonic())
+        if self.action_goal is not None:
+            self.action_goal.end(False, f"preempted by goal {self.executor_.goal}")
+        self.get_logger().info(f"goal {goal}: plan {' '.join(plan) or '(holds already)'}")
+        return plan
 
     def on_set_goal(self, request, response):
         try:
-            plan, _ = self.start_goal(request.goal)
+            plan = self.start_goal(request.goal)
         except PlanningError as exc:
             response.accepted, response.message, response.plan = False, str(exc), []
             self.get_logger().warn(f"refused goal {request.goal!r}: {exc}")
             return response
+        self.flush(self.executor_.tick(time.monotonic()))
         response.accepted, response.plan = True, list(plan)
         response.message = f"plan of {len(plan)} steps"
         return response
 
-    def execute_goal(self, goal_handle):
-        """The ExecuteGoal action: feedback on every status change until the goal ends."""
+    async def execute_goal(self, goal_handle):
+        """The ExecuteGoal action. A coroutine: it waits for the goal's end without holding a
+        thread; the tick publishes its feedback, honours its cancel and ends it."""
         goal = goal_handle.request.goal
         try:
-            _, seen = self.start_goal(goal)
+            self.start_goal(goal)
         except PlanningError as exc:
             self.get_logger().warn(f"refused action goal {goal!r}: {exc}")
             goal_handle.abort()
             return ExecuteGoal.Result(success=False, message=str(exc))
-        with self.lock:
-            serial = self.goal_serial
-        while True:
-            with self.changed:
-                self.changed.wait_for(lambda seen=seen: self.status_count > seen
-                                      or goal_handle.is_cancel_requested
-                                      or self.goal_serial != serial, timeout=self.period_s)
-                if self.goal_serial != serial:
-                    goal_handle.abort()
-                    return self._result(False, f"preempted by goal {self.executor_.goal}")
-                for number, status in self.statuses:
-                    if number < seen:
-                        continue
-                    goal_handle.publish_feedback(ExecuteGoal.Feedback(
-                        state=status.state, plan=status.plan, step=status.step,
-                        active_skill=status.active_skill, replans=status.replans,
-                        message=status.message))
-                seen = self.status_count
-                if goal_handle.is_cancel_requested:
-                    self.executor_.cancel(now=time.monotonic())
-                    self.flush(self.executor_.tick(time.monotonic()))
-                    goal_handle.canceled()
-                    return self._result(False, self.executor_.message or "canceled")
-                status = self.executor_.status
-                if status.terminal:
-                    succeeded = status is PlanState.SUCCEEDED
-                    goal_handle.succeed() if succeeded else goal_handle.abort()
-                    return self._result(succeeded, self.executor_.message)
+        self.action_goal = ActionGoal(goal_handle, self._result)
+        ended = self.action_goal.ended
+        self.flush(self.executor_.tick(time.monotonic()))
+        return await ended
 
     def _result(self, success: bool, message: str):
         ex = self.executor_
@@ -221,25 +202,25 @@ class PlannerNode(Node):
             final_state=[atom for atom, holds in ex.symbolic_state.items() if holds])
 
     def on_cancel(self, request, response):
-        with self.lock:
-            response.success = self.executor_.cancel(now=time.monotonic())
-            self.flush(self.executor_.tick(time.monotonic()))
+        response.success = self.executor_.cancel(now=time.monotonic())
+        self.flush(self.executor_.tick(time.monotonic()))
         response.message = "canceled" if response.success else "nothing to cancel"
         return response
 
     def on_reset_state(self, request, response):
         """Forget what was sensed: back to the problem's initial state (after a world reset)."""
-        with self.lock:
-            self.executor_.cancel(now=time.monotonic())
-            self.executor_.reset_state(self.problem.initial_state)
-            self.flush(self.executor_.tick(time.monotonic()))
+        self.executor_.cancel(now=time.monotonic())
+        self.executor_.reset_state(self.problem.initial_state)
+        self.flush(self.executor_.tick(time.monotonic()))
         response.success, response.message = True, "symbolic state reset to the problem's init"
         return response
 
     def on_tick(self) -> None:
-        with self.lock:
-            self.flush(self.executor_.tick(time.monotonic()))
-            state = self.executor_.symbolic_state
+        goal = self.action_goal
+        if goal is not None and not goal.ended.done() and goal.handle.is_cancel_requested:
+            self.executor_.cancel(now=time.monotonic())
+        self.flush(self.executor_.tick(time.monotonic()))
+        state = self.executor_.symbolic_state
         self.state_pub.publish(
             PredicateState(
                 header=Header(stamp=self.get_clock().now().to_msg(), frame_id="world"),
@@ -275,10 +256,17 @@ class PlannerNode(Node):
             message=message,
         )
         self.status_pub.publish(status)
-        with self.changed:
-            self.statuses.append((self.status_count, status))
-            self.status_count += 1
-            self.changed.notify_all()
+        goal = self.action_goal
+        if goal is None or goal.ended.done():
+            return
+        goal.handle.publish_feedback(ExecuteGoal.Feedback(
+            state=status.state, plan=status.plan, step=status.step,
+            active_skill=status.active_skill, replans=status.replans, message=message))
+        if ex.status.terminal:
+            if ex.status is PlanState.CANCELED and goal.handle.is_cancel_requested:
+                goal.end(None, message)
+            else:
+                goal.end(ex.status is PlanState.SUCCEEDED, message)
 
 
 def main(args=None):
