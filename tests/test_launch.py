@@ -181,8 +181,9 @@ def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, 
         assert (shared_file(params[skill]["checkpoint"]) / "model.safetensors").is_file()
 
 
-def test_container_launch_holds_the_same_nodes_as_components(tmp_path):
-    share = package_share("pacts_ros") / "launch" / "cube_packing.launch.yaml"
+@pytest.mark.parametrize("launch", ["cube_packing.launch.yaml", "push_barrier.launch.yaml"])
+def test_container_launch_holds_the_same_nodes_as_components(tmp_path, launch):
+    share = package_share("pacts_ros") / "launch" / launch
     separate = LaunchFile(share, {}, param_dir=tmp_path / "a").parse()
     containers = LaunchFile(share, {"container": "true"}, param_dir=tmp_path / "b").parse()
     assert [p.label for p in containers] == ["skill_container-1", "stack_container-2"]

@@ -1,50 +1,73 @@
 # The composed PushBarrier stack: simulator, three learned skills, the planner.
 #   ros2 launch pacts_ros push_barrier.launch.yaml      (or: pacts-ros launch pacts_ros ...)
+#   container:=true: skills in one component_container, simulator + planner in another (as in
+#   cube_packing.launch.yaml)
 launch:
 - arg: {name: seed, default: "0"}
 - arg: {name: camera, default: "true"}
 - arg: {name: models, default: models/push_barrier}
 - arg: {name: state_source, default: beliefs}
+- arg: {name: container, default: "false"}
 # The expert aligns a block in 25-40 s (250-400 steps at 10 Hz); a learned skill gets twice that.
 - arg: {name: skill_timeout_s, default: "80.0"}
 - arg: {name: max_step_failures, default: "2"}
-- node:
-    pkg: sim_bridge
-    exec: sim_bridge_node
-    name: sim_bridge
-    param:
-    - {name: env, value: push_barrier}
-    - {name: seed, value: $(var seed)}
-    - {name: camera, value: $(var camera)}
-- node:
+- group:
+    unless: $(var container)
+    children:
+    - node: &sim_bridge
+        pkg: sim_bridge
+        exec: sim_bridge_node
+        name: sim_bridge
+        param:
+        - {name: env, value: push_barrier}
+        - {name: seed, value: $(var seed)}
+        - {name: camera, value: $(var camera)}
+    - node: &open_barrier
+        pkg: pacts_ros
+        exec: skill_node
+        name: open_barrier
+        param:
+        - {name: skill, value: open_barrier}
+        - {name: checkpoint, value: $(var models)/open_barrier}
+    - node: &align_t
+        pkg: pacts_ros
+        exec: skill_node
+        name: align_t
+        param:
+        - {name: skill, value: align_t}
+        - {name: checkpoint, value: $(var models)/align_t}
+    - node: &align_l
+        pkg: pacts_ros
+        exec: skill_node
+        name: align_l
+        param:
+        - {name: skill, value: align_l}
+        - {name: checkpoint, value: $(var models)/align_l}
+    - node: &planner
+        pkg: pacts_ros
+        exec: planner_node
+        name: planner
+        param:
+        - {name: domain, value: pddl/push_barrier/domain.pddl}
+        - {name: problem, value: pddl/push_barrier/problem.pddl}
+        - {name: skills, value: config/push_barrier_skills.yaml}
+        - {name: state_source, value: $(var state_source)}
+        - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+        - {name: max_step_failures, value: $(var max_step_failures)}
+- node_container:
+    if: $(var container)
     pkg: pacts_ros
-    exec: skill_node
-    name: open_barrier
-    param:
-    - {name: skill, value: open_barrier}
-    - {name: checkpoint, value: $(var models)/open_barrier}
-- node:
+    exec: component_container
+    name: skill_container
+    composable_node:
+    - {<<: *open_barrier, plugin: SkillNode}
+    - {<<: *align_t, plugin: SkillNode}
+    - {<<: *align_l, plugin: SkillNode}
+- node_container:
+    if: $(var container)
     pkg: pacts_ros
-    exec: skill_node
-    name: align_t
-    param:
-    - {name: skill, value: align_t}
-    - {name: checkpoint, value: $(var models)/align_t}
-- node:
-    pkg: pacts_ros
-    exec: skill_node
-    name: align_l
-    param:
-    - {name: skill, value: align_l}
-    - {name: checkpoint, value: $(var models)/align_l}
-- node:
-    pkg: pacts_ros
-    exec: planner_node
-    name: planner
-    param:
-    - {name: domain, value: pddl/push_barrier/domain.pddl}
-    - {name: problem, value: pddl/push_barrier/problem.pddl}
-    - {name: skills, value: config/push_barrier_skills.yaml}
-    - {name: state_source, value: $(var state_source)}
-    - {name: skill_timeout_s, value: $(var skill_timeout_s)}
-    - {name: max_step_failures, value: $(var max_step_failures)}
+    exec: component_container
+    name: stack_container
+    composable_node:
+    - {<<: *sim_bridge, plugin: SimBridgeNode}
+    - {<<: *planner, plugin: PlannerNode}
