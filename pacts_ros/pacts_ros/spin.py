@@ -1,9 +1,11 @@
 """Running nodes: one node per process (`ros2 run`) or several in one container process.
 
-Each node is built, spun by a SingleThreadedExecutor and closed on a thread of its own: a
-node's callbacks never run concurrently (no locks in node code), a slow one (a skill's 100 ms
-sample) never holds up another node, and a simulator's OpenGL context stays on the thread that
-made it. (rclpy's MultiThreadedExecutor busy-waits while a callback group is occupied.)
+Each node is spun by a SingleThreadedExecutor of its own: a node's callbacks never run
+concurrently (no locks in node code) and a slow one (a skill's 100 ms sample) never holds up
+another node. The last node runs on the main thread (a one-node process is plain
+`rclpy.spin`); the others are built, spun and closed on a thread each, so a simulator's OpenGL
+context stays on the thread that made it. (rclpy's MultiThreadedExecutor busy-waits while a
+callback group is occupied.)
 """
 
 import queue
@@ -21,19 +23,28 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     them; raises what a node's constructor raised (after stopping those already running)."""
     rclpy.init(args=args if args is not None else sys.argv)
     threads: list[threading.Thread] = []
+    node = None
     try:
-        for factory in factories:
+        for factory in factories[:-1]:
             threads.append(_start_on_own_thread(factory))
-        while any(thread.is_alive() for thread in threads):
-            for thread in threads:
-                thread.join(timeout=0.2)
-    except KeyboardInterrupt:
+        node = factories[-1]()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        rclpy.try_shutdown()  # ends every executor's spin
+        rclpy.try_shutdown()  # ends the other threads' spins
         for thread in threads:
             thread.join(timeout=10.0)
+        if node is not None:
+            _close(node)
     return 0
+
+
+def _close(node: Node) -> None:
+    close = getattr(node, "close", None)
+    if close is not None:
+        close()
+    node.destroy_node()
 
 
 def _start_on_own_thread(factory: Callable[[], Node]) -> threading.Thread:
@@ -46,19 +57,14 @@ def _start_on_own_thread(factory: Callable[[], Node]) -> threading.Thread:
         except BaseException as exc:  # handed to the starting thread, which raises it
             built.put(exc)
             return
-        built.put(None)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        built.put(None)
         try:
             executor.spin()
         except ExternalShutdownException:
             pass
-        finally:
-            executor.shutdown(timeout_sec=1.0)
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
+        _close(node)
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
