@@ -22,6 +22,7 @@ from .cli_common import (
     load_interface,
     message_to_yaml,
     parse_yaml_values,
+    print_names_and_types,
     set_message_fields,
     settle,
     spin_until,
@@ -81,12 +82,7 @@ def list_actions(args: argparse.Namespace, _extra: list[str]) -> int:
     with cli_node("action") as node:
         settle(node, args.spin_time)
         found = sorted(get_action_names_and_types(node))
-    if args.count_actions:
-        print(len(found))
-        return 0
-    for name, types in found:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
-    return 0
+    return print_names_and_types(found, args.show_types, args.count_actions)
 
 
 def action_info(args: argparse.Namespace, _extra: list[str]) -> int:

@@ -516,3 +516,14 @@ def message_to_yaml(message: Any, *, truncate_length: int | None = None, no_arr:
         data = _convert(message, None, truncate_length, no_arr, no_str)
     return yaml.dump(data, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize,
                      default_flow_style=flow_style)
+
+
+def print_names_and_types(found: list[tuple[str, list[str]]], show_types: bool,
+                          count: bool) -> int:
+    """What `topic|service|action list` print: a count, or a name a line (with its types)."""
+    if count:
+        print(len(found))
+        return 0
+    for name, types in found:
+        print(f"{name} [{', '.join(types)}]" if show_types else name)
+    return 0

@@ -15,6 +15,7 @@ from .cli_common import (
     is_hidden,
     load_interface,
     parse_yaml_values,
+    print_names_and_types,
     set_message_fields,
     settle,
     spin_until,
@@ -66,12 +67,7 @@ def list_services(args: argparse.Namespace, _extra: list[str]) -> int:
         settle(node, args.spin_time)
         found = sorted((n, t) for n, t in node.get_service_names_and_types()
                        if args.include_hidden_services or not is_hidden(n))
-    if args.count_services:
-        print(len(found))
-        return 0
-    for name, types in found:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
-    return 0
+    return print_names_and_types(found, args.show_types, args.count_services)
 
 
 def _types_of(node: Any, service: str) -> list[str]:

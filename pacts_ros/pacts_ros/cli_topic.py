@@ -21,6 +21,7 @@ from .cli_common import (
     load_interface,
     message_to_yaml,
     parse_yaml_values,
+    print_names_and_types,
     qos_from_arguments,
     qos_given,
     reader_qos,
@@ -126,12 +127,7 @@ def list_topics(args: argparse.Namespace, _extra: list[str]) -> int:
     with cli_node("topic") as node:
         settle(node, args.spin_time)
         found = _names_and_types(node, args.include_hidden_topics)
-    if args.count_topics:
-        print(len(found))
-        return 0
-    for name, types in found:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
-    return 0
+    return print_names_and_types(found, args.show_types, args.count_topics)
 
 
 def _types_of(node: Any, topic: str) -> list[str]:
