@@ -6,6 +6,7 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    package_data={"pacts_core.toolkit.annotate": ["static/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -23,6 +24,7 @@ setup(
             "export = pacts_core.training.cli:register_export",
             "label = pacts_core.toolkit.cli:register_label",
             "segment = pacts_core.toolkit.cli:register_segment",
+            "annotate = pacts_core.toolkit.annotate.cli:register",
             "eval = pacts_core.evaluation.cli:register",
         ],
     },

@@ -680,8 +680,8 @@ class LeRobotDataset:
     def tasks_of(self, episode: int) -> list[str]:
         return [str(t) for t in self._episode_row(episode)["tasks"]]
 
-    def frames(self, episode: int, key: str) -> np.ndarray:
-        """Decoded video frames of an episode as uint8 [T, H, W, 3]."""
+    def frames(self, episode: int, key: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Decoded video frames start..stop-1 of an episode (all by default), uint8 [T, H, W, 3]."""
         if key not in self.video_keys:
             raise KeyError(f"{key!r} is not a video feature; video features: {self.video_keys}")
         row = self._episode_row(episode)
@@ -693,7 +693,10 @@ class LeRobotDataset:
         if not path.is_file():
             raise LeRobotFormatError(f"video file {path} is missing")
         offset = float(row[f"videos/{key}/from_timestamp"])
-        wanted = offset + self.column("timestamp", self.episode_rows(episode)).astype(np.float64)
+        rows = self.episode_rows(episode)[start:stop]
+        if len(rows) == 0:
+            raise IndexError(f"episode {episode} has no frames in [{start}, {stop})")
+        wanted = offset + self.column("timestamp", rows).astype(np.float64)
         return decode_frames(path, wanted)
 
 

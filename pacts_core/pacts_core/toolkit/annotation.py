@@ -1,6 +1,8 @@
 """Sparse keyframe annotations: the YAML file format, its loader, checker and writer.
 
     version: 1
+    domain: cube_packing                   # optional: the PDDL domain the atoms come from
+    checked: [0]                           # optional: episodes a person has reviewed
     episodes:
       0:                                   # episode index in the dataset
         - frame: 0                         # frame index within the episode
@@ -14,6 +16,8 @@ keyframe changes them. Atoms not set at frame 0 start at the PDDL problem's init
 
 from __future__ import annotations
 
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,8 +49,15 @@ class Annotation:
     """Keyframes per episode index, each list sorted by frame."""
 
     episodes: dict[int, list[Keyframe]]
+    checked: set[int] = field(default_factory=set)  # episodes a person marked as reviewed
+    domain: str | None = None  # name of the PDDL domain the keyframes were made for
 
     def __post_init__(self) -> None:
+        unlabelled = sorted(self.checked - set(self.episodes))
+        if unlabelled:
+            raise AnnotationError(
+                f"episode(s) {unlabelled} are marked checked but have no keyframes"
+            )
         for episode, keyframes in self.episodes.items():
             frames = [k.frame for k in keyframes]
             repeated = sorted({f for f in frames if frames.count(f) > 1})
@@ -56,7 +67,7 @@ class Annotation:
 
     def check_dataset(self, episode_lengths: list[int]) -> None:
         """Every annotated episode exists and every keyframe lies inside its episode."""
-        for episode, keyframes in self.episodes.items():
+        for episode, keyframes in sorted(self.episodes.items()):
             if not 0 <= episode < len(episode_lengths):
                 raise AnnotationError(
                     f"episode {episode} is annotated but the dataset has "
@@ -81,6 +92,17 @@ def annotation_from_data(data: object, domain: GroundDomain, source: str) -> Ann
         )
     if not isinstance(data["episodes"], dict):
         raise AnnotationError(f"{source}: 'episodes' must map episode index -> keyframe list")
+    made_for = data.get("domain")
+    if made_for is not None and made_for != domain.name:
+        raise AnnotationError(
+            f"{source}: keyframes made for PDDL domain {made_for!r}, but "
+            f"{domain.domain_path} is domain {domain.name!r}"
+        )
+    checked = data.get("checked", [])
+    if not isinstance(checked, list) or not all(
+        isinstance(e, int) and not isinstance(e, bool) for e in checked
+    ):
+        raise AnnotationError(f"{source}: 'checked' must be a list of episode indices")
     episodes: dict[int, list[Keyframe]] = {}
     for episode, entries in data["episodes"].items():
         if not isinstance(episode, int) or isinstance(episode, bool):
@@ -112,7 +134,7 @@ def annotation_from_data(data: object, domain: GroundDomain, source: str) -> Ann
             keyframes.append(Keyframe(frame=frame, values=checked))
         episodes[episode] = keyframes
     try:
-        return Annotation(episodes=episodes)
+        return Annotation(episodes=episodes, checked=set(checked), domain=made_for)
     except AnnotationError as exc:
         raise AnnotationError(f"{source}: {exc}") from None
 
@@ -126,10 +148,26 @@ def load_annotation(path: str | Path, domain: GroundDomain) -> Annotation:
 
 
 def save_annotation(annotation: Annotation, path: str | Path, comment: str = "") -> None:
-    episodes = {
+    """Write the YAML atomically: a reader (or a crash) sees the old file or the new one."""
+    data: dict = {"version": FORMAT_VERSION}
+    if annotation.domain is not None:
+        data["domain"] = annotation.domain
+    if annotation.checked:
+        data["checked"] = sorted(annotation.checked)
+    data["episodes"] = {
         int(e): [{"frame": k.frame, "set": dict(k.values)} for k in kfs]
         for e, kfs in sorted(annotation.episodes.items())
     }
     header = "".join(f"# {line}\n" for line in comment.splitlines())
-    body = yaml.safe_dump({"version": FORMAT_VERSION, "episodes": episodes}, sort_keys=False)
-    Path(path).write_text(header + body)
+    body = yaml.safe_dump(data, sort_keys=False)
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(header + body)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

@@ -114,7 +114,7 @@ def _run(command):
     return run
 
 
-def _domain(args: argparse.Namespace) -> GroundDomain:
+def domain_from_args(args: argparse.Namespace) -> GroundDomain:
     domain = args.domain or (args.pddl / "domain.pddl" if args.pddl else None)
     problem = args.problem or (args.pddl / "problem.pddl" if args.pddl else None)
     if domain is None or problem is None:
@@ -128,7 +128,7 @@ def _annotation(args, ds: LeRobotDataset, domain: GroundDomain) -> Annotation:
     return annotation_from_oracle(ds, domain, args.from_oracle)
 
 
-def _skills(args, domain: GroundDomain) -> dict[str, SkillEffects]:
+def skills_from_args(args, domain: GroundDomain) -> dict[str, SkillEffects]:
     if args.skills is not None:
         return load_skills(args.skills, domain)
     return skills_from_mapping(domain.ground_actions(), domain)
@@ -147,9 +147,9 @@ def _summary(ds: LeRobotDataset, labelling: Labelling) -> None:
 def _label(args) -> int:
     if not (args.output or args.keyframes_out or args.check_oracle):
         raise ValueError("nothing to do: give --output, --keyframes-out and/or --check-oracle")
-    domain, ds = _domain(args), LeRobotDataset(args.dataset)
+    domain, ds = domain_from_args(args), LeRobotDataset(args.dataset)
     annotation = _annotation(args, ds, domain)
-    skills = _skills(args, domain) if args.skills else None
+    skills = skills_from_args(args, domain) if args.skills else None
     labelling = label_episodes(
         ds, domain, annotation, skills, args.min_hold, args.interruption_frames
     )
@@ -186,8 +186,8 @@ def _label(args) -> int:
 
 
 def _segment(args) -> int:
-    domain, ds = _domain(args), LeRobotDataset(args.dataset)
-    skills = _skills(args, domain)
+    domain, ds = domain_from_args(args), LeRobotDataset(args.dataset)
+    skills = skills_from_args(args, domain)
     labelling = label_episodes(
         ds, domain, _annotation(args, ds, domain), skills, args.min_hold, args.interruption_frames
     )

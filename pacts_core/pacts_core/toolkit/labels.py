@@ -84,7 +84,8 @@ def annotation_from_oracle(
         episodes={
             e: keyframes_from_labels(oracle_labels(ds, e, domain, feature), domain)
             for e in range(ds.num_episodes)
-        }
+        },
+        domain=domain.name,
     )
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from unified_planning.io import PDDLReader
 
+DOMAIN_NAME = re.compile(r"\(\s*define\s*\(\s*domain\s+([^\s()]+)", re.IGNORECASE)
 GROUND_TERM = re.compile(r"^\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)$")
 
 
@@ -52,6 +53,8 @@ class GroundDomain:
                 raise FileNotFoundError(f"PDDL file {path} does not exist")
         self.domain_path, self.problem_path = Path(domain), Path(problem)
         self.problem = PDDLReader().parse_problem(str(domain), str(problem))
+        named = DOMAIN_NAME.search(self.domain_path.read_text())
+        self.name = named.group(1).lower() if named else self.domain_path.stem
         self.atoms: list[str] = []
         self.initial: dict[str, bool] = {}
         initial_values = self.problem.initial_values

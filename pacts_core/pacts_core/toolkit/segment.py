@@ -15,6 +15,7 @@ segment, and the rest of the attempt.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -146,9 +147,12 @@ def split_interruptions(
         hold = effects_hold(labels, other, domain)
         starts = completion_step(hold[r - 1 :], min_hold) == 1
         restores = violated & set(other.add) or violated_not & set(other.delete)
-        if name != segment.skill and starts and restores and requirements_hold(
-            labels[c : c + 1], other, domain
-        )[0]:
+        if (
+            name != segment.skill
+            and starts
+            and restores
+            and requirements_hold(labels[c : c + 1], other, domain)[0]
+        ):
             recovering.append(name)
     if len(recovering) != 1:  # none, or ambiguous: keep the segment whole
         return [segment]
@@ -199,6 +203,17 @@ def label_episodes(
     return Labelling(labels=labels, segments=segments)
 
 
+Progress = Callable[[int, int], None]  # (episodes done, episodes in all), after each episode
+
+
+def _with_progress(items: dict, desc: str, progress: Progress | None) -> Iterable:
+    """The items with a tqdm bar, reporting to `progress` (a page, say) as well."""
+    for done, item in enumerate(tqdm(items.items(), desc=desc, unit="episode"), start=1):
+        yield item
+        if progress is not None:
+            progress(done, len(items))
+
+
 def _check_inputs(ds: LeRobotDataset, labels_feature: str, outputs: list[Path]) -> None:
     require_feature(ds, "action", "in every skill dataset")
     if labels_feature in ds.video_keys:
@@ -224,6 +239,7 @@ def write_labelled_dataset(
     skills: list[str] | None = None,
     labels_feature: str = LABELS_FEATURE,
     video: VideoEncoding | None = None,
+    progress: Progress | None = None,
 ) -> Path:
     """A copy of the annotated episodes with dense labels (and skill_index when segmented)."""
     output = Path(output)
@@ -236,7 +252,7 @@ def write_labelled_dataset(
         features[SKILL_INDEX_FEATURE] = {"dtype": "int64", "shape": [1], "names": skills}
     features.update(SOURCE_FEATURES)
     with open_writer(ds, output, features, video) as writer:
-        for episode, labels in tqdm(labelling.labels.items(), desc="label", unit="episode"):
+        for episode, labels in _with_progress(labelling.labels, "label", progress):
             source = EpisodeSource(ds, episode, keys)
             extra = {labels_feature: labels, **_source_columns(episode, 0, len(labels))}
             if skills is not None:
@@ -256,6 +272,7 @@ def write_skill_datasets(
     skills: list[str],
     labels_feature: str = LABELS_FEATURE,
     video: VideoEncoding | None = None,
+    progress: Progress | None = None,
 ) -> dict[str, Path]:
     """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill;
     `interruption` marks the frames an interrupted attempt keeps from its interruption on:
@@ -276,7 +293,7 @@ def write_skill_datasets(
     features.update(SOURCE_FEATURES)
     writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
     try:
-        for episode, segments in tqdm(labelling.segments.items(), desc="segment", unit="episode"):
+        for episode, segments in _with_progress(labelling.segments, "segment", progress):
             if not segments:
                 continue
             source = EpisodeSource(ds, episode, keys)

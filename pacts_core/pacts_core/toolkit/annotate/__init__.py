@@ -1,0 +1,1 @@
+"""`pacts annotate`: keyframe annotation of LeRobot datasets in the browser."""
