@@ -98,9 +98,9 @@ def annotation_from_data(data: object, domain: GroundDomain, source: str) -> Ann
             f"{source}: keyframes made for PDDL domain {made_for!r}, but "
             f"{domain.domain_path} is domain {domain.name!r}"
         )
-    checked = data.get("checked", [])
-    if not isinstance(checked, list) or not all(
-        isinstance(e, int) and not isinstance(e, bool) for e in checked
+    reviewed = data.get("checked", [])
+    if not isinstance(reviewed, list) or not all(
+        isinstance(e, int) and not isinstance(e, bool) for e in reviewed
     ):
         raise AnnotationError(f"{source}: 'checked' must be a list of episode indices")
     episodes: dict[int, list[Keyframe]] = {}
@@ -134,7 +134,7 @@ def annotation_from_data(data: object, domain: GroundDomain, source: str) -> Ann
             keyframes.append(Keyframe(frame=frame, values=checked))
         episodes[episode] = keyframes
     try:
-        return Annotation(episodes=episodes, checked=set(checked), domain=made_for)
+        return Annotation(episodes=episodes, checked=set(reviewed), domain=made_for)
     except AnnotationError as exc:
         raise AnnotationError(f"{source}: {exc}") from None
 

@@ -16,9 +16,6 @@ import numpy as np
 from pacts_core.data.lerobot import LeRobotWriter, VideoEncoding
 
 COLORS = ("red", "green", "blue", "yellow")
-PREDICATE_NAMES = (
-    [f"(holding {c})" for c in COLORS] + [f"(packed {c})" for c in COLORS] + ["(gripper_empty)"]
-)
 STATE_NAMES = ["gripper_x", "gripper_y", "gripper_z", "finger_opening"]
 ACTION_NAMES = ["target_x", "target_y", "target_z", "gripper_command"]
 CUBE_PACKING_DOMAIN = """(define (domain cube_packing)
@@ -30,11 +27,22 @@ CUBE_PACKING_DOMAIN = """(define (domain cube_packing)
     :precondition (and (gripper_empty) (not (packed ?c)))
     :effect (and (packed ?c) (gripper_empty) (not (holding ?c)))))
 """
-CUBE_PACKING_PROBLEM = """(define (problem pack_all)
+
+
+def predicate_names(colors: tuple[str, ...] = COLORS) -> list[str]:
+    """The oracle's columns, in the simulator's order."""
+    return (
+        [f"(holding {c})" for c in colors] + [f"(packed {c})" for c in colors] + ["(gripper_empty)"]
+    )
+
+
+def cube_packing_problem(colors: tuple[str, ...] = COLORS) -> str:
+    packed = " ".join(f"(packed {c})" for c in colors)
+    return f"""(define (problem pack_all)
   (:domain cube_packing)
-  (:objects red green blue yellow - cube)
+  (:objects {" ".join(colors)} - cube)
   (:init (gripper_empty))
-  (:goal (and (packed red) (packed green) (packed blue) (packed yellow))))
+  (:goal (and {packed})))
 """
 
 
@@ -45,12 +53,12 @@ class SyntheticEpisode:
     length: int
 
 
-def write_pddl(folder: str | Path) -> Path:
+def write_pddl(folder: str | Path, colors: tuple[str, ...] = COLORS) -> Path:
     """Write the cube-packing domain.pddl and problem.pddl into folder; return the folder."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "domain.pddl").write_text(CUBE_PACKING_DOMAIN)
-    (folder / "problem.pddl").write_text(CUBE_PACKING_PROBLEM)
+    (folder / "problem.pddl").write_text(cube_packing_problem(colors))
     return folder
 
 
@@ -68,6 +76,7 @@ def write_cube_packing_demo(
     image_size: int | None = None,
     tail: int = 3,
     video: VideoEncoding | None = None,
+    colors: tuple[str, ...] = COLORS,
 ) -> list[SyntheticEpisode]:
     """Write a monolithic demo dataset with observation.state, action, oracle predicates and,
     when image_size is given, observation.images.camera. `scale` multiplies phase lengths."""
@@ -77,8 +86,8 @@ def write_cube_packing_demo(
         "action": {"dtype": "float32", "shape": [4], "names": ACTION_NAMES},
         "observation.oracle_predicates": {
             "dtype": "float32",
-            "shape": [len(PREDICATE_NAMES)],
-            "names": PREDICATE_NAMES,
+            "shape": [2 * len(colors) + 1],
+            "names": predicate_names(colors),
         },
     }
     if image_size is not None:
@@ -92,7 +101,7 @@ def write_cube_packing_demo(
         root, fps=20, robot_type="cube_packing", features=features, video=video
     ) as writer:
         for _ in range(episodes):
-            order = tuple(str(c) for c in rng.permutation(COLORS))
+            order = tuple(str(c) for c in rng.permutation(colors))
             rows, completions = [], {}
             packed: set[str] = set()
             for color in order:
@@ -107,7 +116,7 @@ def write_cube_packing_demo(
             rows.extend([(None, frozenset(packed))] * tail)
             oracle = np.array(
                 [
-                    [c == h for c in COLORS] + [c in p for c in COLORS] + [h is None]
+                    [c == h for c in colors] + [c in p for c in colors] + [h is None]
                     for h, p in rows
                 ],
                 dtype=np.float32,

@@ -87,5 +87,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"keyframes: {keyframes.resolve()} (saved on every change)")
     print(f"annotation page: http://127.0.0.1:{port}/  (Ctrl-C stops)", flush=True)
     config = uvicorn.Config(create_app(session, error), log_level="warning", lifespan="off")
-    uvicorn.Server(config).run(sockets=[listener])
+    try:
+        uvicorn.Server(config).run(sockets=[listener])
+    except KeyboardInterrupt:  # uvicorn re-raises the Ctrl-C it shut down on
+        pass
+    print("pacts annotate: stopped", flush=True)
     return 0 if session is not None else 2

@@ -14,6 +14,7 @@ from PIL import Image
 from pacts_core.data.lerobot import LeRobotDataset
 
 SHEET_PIXELS = 2048  # sheets at most this wide and high: every browser decodes them
+FRAMES_PER_SHEET = 100  # the first sheet decodes in ~0.1 s, so the first frame shows at once
 MAX_FRAME_WIDTH = 480  # wider frames are scaled down for display
 JPEG_QUALITY = 85
 CACHED_SHEETS = 64
@@ -50,8 +51,9 @@ def sheet_layout(frame_shape: list[int], frames: int) -> SheetLayout:
     height, width = int(frame_shape[0]), int(frame_shape[1])
     if width > MAX_FRAME_WIDTH:
         height, width = max(1, round(height * MAX_FRAME_WIDTH / width)), MAX_FRAME_WIDTH
-    columns = max(1, SHEET_PIXELS // width)
-    rows = max(1, min(SHEET_PIXELS // height, -(-frames // columns)))
+    columns = max(1, min(SHEET_PIXELS // width, 10))
+    wanted = min(frames, FRAMES_PER_SHEET)
+    rows = max(1, min(SHEET_PIXELS // height, -(-wanted // columns)))
     return SheetLayout(width, height, columns, rows, frames)
 
 

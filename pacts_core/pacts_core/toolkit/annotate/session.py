@@ -202,7 +202,7 @@ class AnnotationSession:
             names = self.ds.features[key].get("names")
             if not isinstance(names, list) or len(names) != values.shape[1]:
                 names = [f"{key}[{i}]" for i in range(values.shape[1])]
-            finite = np.where(np.isfinite(values), values, None)  # JSON has no NaN
+            finite = np.where(np.isfinite(values), _plot_precision(values), None)  # no NaN in JSON
             out[key] = {"names": [str(n) for n in names], "values": finite.T.tolist()}
         return out
 
@@ -373,3 +373,15 @@ class AnnotationSession:
 def _change_frames(labels: np.ndarray) -> list[int]:
     """Frames where any atom takes a new value (the first frame of the new value)."""
     return [int(f) + 1 for f in np.flatnonzero((labels[1:] != labels[:-1]).any(axis=1))]
+
+
+def _plot_precision(values: np.ndarray) -> np.ndarray:
+    """Rounded to 1e-4 of each channel's range: finer than a plot shows, a third of the JSON."""
+    finite = np.where(np.isfinite(values), values, np.nan)
+    span = np.nanmax(finite, axis=0) - np.nanmin(finite, axis=0) if finite.size else np.zeros(0)
+    out = values.copy()
+    for c, width in enumerate(span):
+        if np.isfinite(width) and width > 0:
+            decimals = max(0, 4 - int(np.floor(np.log10(width))))
+            out[:, c] = np.round(values[:, c], decimals)
+    return out

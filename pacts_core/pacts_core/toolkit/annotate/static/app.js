@@ -72,10 +72,8 @@ async function openEpisode(index) {
   if (layout) return loadSheets(index, key, Math.floor(S.frame / layout.per_sheet));
 }
 
-function loadSheets(index, key, first) {
-  // The sheet with the current frame first, then the rest; resolves once the first is drawn.
-  const order = [first, ...S.sheets.keys()].filter((s, i, all) => all.indexOf(s) === i);
-  const promises = order.map((s) => new Promise((resolve) => {
+function loadSheet(index, key, s) {
+  return new Promise((resolve) => {
     const image = new Image();
     image.onload = () => {
       if (S.episode === index) {
@@ -86,8 +84,20 @@ function loadSheets(index, key, first) {
     };
     image.onerror = () => { showError(`could not load frames (sheet ${s}) of episode ${index}`); resolve(); };
     image.src = `/api/episodes/${index}/video/${key}/sheet/${s}.jpg`;
-  }));
-  return promises[0];
+  });
+}
+
+function loadSheets(index, key, first) {
+  // The sheet with the current frame first, then the others one at a time (the server decodes
+  // each on request; all at once would delay the first). Resolves once the first is drawn.
+  const shown = loadSheet(index, key, first);
+  shown.then(async () => {
+    for (const s of S.sheets.keys()) {
+      if (S.episode !== index) return;
+      if (!S.sheets[s]) await loadSheet(index, key, s);
+    }
+  });
+  return shown;
 }
 
 function applyView(view) {
