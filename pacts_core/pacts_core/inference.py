@@ -7,6 +7,7 @@ import torch
 
 from pacts_core.checkpoint import CheckpointError, read_checkpoint
 from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.data.transforms import Representation, RepresentationError
 from pacts_core.models.configs import PolicyConfig
 from pacts_core.models.policies import Policy, make_policy
 
@@ -24,6 +25,7 @@ class SkillPolicy:
         state_normalizer: MinMaxNormalizer,
         action_normalizer: MinMaxNormalizer | None,
         metadata: dict,
+        representation: Representation | None = None,
     ):
         self.policy = policy.eval()
         self.config = policy.config
@@ -35,8 +37,20 @@ class SkillPolicy:
         self.predicate_names: list[str] = list(self.config.predicate_names)
         self.horizon = self.config.horizon
         self.n_obs_steps = self.config.observation.n_obs_steps
-        self.state_dim = self.config.observation.state_dim
+        self.representation = representation or Representation(
+            self.state_names, self.config.action_dim
+        )
+        # The environment's state size: what callers pass (the network may see more channels).
+        self.state_dim = (
+            self.config.observation.state_dim
+            if self.representation.is_identity
+            else len(self.representation.state_names)
+        )
         self.image_shape = self.config.observation.image_shape
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.policy.parameters()).device
 
     def set_sampler_steps(self, steps: int) -> None:
         self.policy.set_inference_steps(steps)
@@ -49,10 +63,11 @@ class SkillPolicy:
         backbone = getattr(self.policy, "backbone", None)
         if backbone is None:
             return
+        device = self.device
         example = (
-            torch.zeros(1, self.horizon, self.policy.channels),
-            torch.zeros(1, dtype=torch.long),
-            torch.zeros(1, self.policy.encoder.output_dim),
+            torch.zeros(1, self.horizon, self.policy.channels, device=device),
+            torch.zeros(1, dtype=torch.long, device=device),
+            torch.zeros(1, self.policy.encoder.output_dim, device=device),
         )
         if mode == "inductor":
             compiled = torch.compile(backbone)
@@ -98,20 +113,21 @@ class SkillPolicy:
             images = np.asarray(images)
         self.check_observation(state, images)
         single = state.ndim == 2
-        batch = {
-            "state": self.state_normalizer.normalize(
-                torch.from_numpy(state if not single else state[None])
-            )
-        }
+        state = state[None] if single else state
+        device = self.device
+        features = torch.from_numpy(self.representation.state_features(state)).to(device)
+        batch = {"state": self.state_normalizer.normalize(features)}
         if images is not None:
-            batch["images"] = torch.from_numpy(images if not single else images[None])
+            batch["images"] = torch.from_numpy(images if not single else images[None]).to(device)
+        # Noise from a CPU generator: a seed gives the same samples on every device.
         generator = torch.Generator().manual_seed(seed) if seed is not None else None
         actions, beliefs = self.policy.sample(batch, generator)
         if actions is not None:
-            actions = self.action_normalizer.unnormalize(actions).numpy()
+            actions = self.action_normalizer.unnormalize(actions).cpu().numpy()
+            actions = self.representation.decode_actions(actions, state[:, -1])
             actions = actions[0] if single else actions
         if beliefs is not None:
-            beliefs = beliefs.numpy()
+            beliefs = beliefs.cpu().numpy()
             beliefs = beliefs[0] if single else beliefs
         return actions, beliefs
 
@@ -138,7 +154,16 @@ def load_policy(path: str | Path, device: str = "cpu", compile: str | None = Non
     """Loads a checkpoint directory; raises CheckpointError naming what is missing or corrupt."""
     data = read_checkpoint(path)
     policy, state, action = build_from_checkpoint(data)
-    skill_policy = SkillPolicy(policy.to(device), state, action, data["config"])
+    metadata = data["config"]
+    try:
+        representation = Representation.from_dict(
+            metadata.get("representation"),
+            list(metadata.get("state_names", [])),
+            policy.config.action_dim,
+        )
+    except RepresentationError as exc:
+        raise CheckpointError(f"{path}: representation does not fit its metadata: {exc}") from None
+    skill_policy = SkillPolicy(policy.to(device), state, action, metadata, representation)
     if compile is not None:
         skill_policy.compile(compile)
     return skill_policy

@@ -48,15 +48,16 @@ class WindowDataset(torch.utils.data.Dataset):
         n_obs_steps: int,
         horizon: int,
         state_normalizer: MinMaxNormalizer,
-        action_normalizer: MinMaxNormalizer,
+        action_normalizer: MinMaxNormalizer | None = None,
+        action_offsets: list[np.ndarray] | None = None,
     ):
+        """`action_offsets` [T, A] per episode: a window's actions are taken relative to the
+        offset at its observation's frame (delta actions). `action_normalizer` None: fit on the
+        windows' actions, then kept as `self.action_normalizer`."""
         if not episodes:
             raise ValueError("no episodes to train on")
         self.state = state_normalizer.normalize(
             torch.from_numpy(np.concatenate([e.state for e in episodes]).astype(np.float32))
-        )
-        self.action = action_normalizer.normalize(
-            torch.from_numpy(np.concatenate([e.action for e in episodes]).astype(np.float32))
         )
         has_predicates = [e.predicates is not None for e in episodes]
         has_images = [e.images is not None for e in episodes]
@@ -77,7 +78,8 @@ class WindowDataset(torch.utils.data.Dataset):
             for e in episodes
         ]
         self.interruption = (
-            torch.from_numpy(np.concatenate(marks).astype(bool)) if any(m.any() for m in marks)
+            torch.from_numpy(np.concatenate(marks).astype(bool))
+            if any(m.any() for m in marks)
             else None
         )
         lengths = np.array([len(e.state) for e in episodes])
@@ -95,6 +97,17 @@ class WindowDataset(torch.utils.data.Dataset):
         self.predicate_index = torch.from_numpy(
             self._clamped(base, frame_start, frame_length, np.arange(1, horizon + 1))
         )
+        actions = np.concatenate([e.action for e in episodes]).astype(np.float32)
+        windows = actions[self.action_index.numpy()]  # [N, H, A], every window's chunk
+        if action_offsets is not None:
+            offsets = np.concatenate(action_offsets).astype(np.float32)
+            if offsets.shape != actions.shape:
+                raise ValueError(
+                    f"action offsets have shape {offsets.shape}, actions {actions.shape}"
+                )
+            windows = windows - offsets[base][:, None, :]
+        self.action_normalizer = action_normalizer or MinMaxNormalizer.fit(windows)
+        self.action_windows = self.action_normalizer.normalize(torch.from_numpy(windows))
 
     @staticmethod
     def _clamped(base, start, length, offsets) -> np.ndarray:
@@ -108,7 +121,7 @@ class WindowDataset(torch.utils.data.Dataset):
         idx = torch.as_tensor(indices)
         batch = {
             "state": self.state[self.obs_index[idx]],
-            "action": self.action[self.action_index[idx]],
+            "action": self.action_windows[idx],
         }
         if self.predicates is not None:
             batch["predicates"] = self.predicates[self.predicate_index[idx]]

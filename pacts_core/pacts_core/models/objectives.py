@@ -16,6 +16,14 @@ class DenoisingNetwork(Protocol):
     ) -> torch.Tensor: ...
 
 
+def initial_noise(
+    shape: tuple[int, ...], cond: torch.Tensor, generator: torch.Generator | None
+) -> torch.Tensor:
+    """Noise drawn on the generator's device (a CPU generator seeds a GPU model alike)."""
+    device = generator.device if generator is not None else cond.device
+    return torch.randn(shape, generator=generator, device=device, dtype=cond.dtype).to(cond.device)
+
+
 class DDPMObjective:
     """Noise prediction with a squared-cosine schedule; DDIM ("trailing") or full DDPM sampling."""
 
@@ -71,7 +79,7 @@ class DDPMObjective:
         shape: tuple[int, ...],
         generator: torch.Generator | None = None,
     ) -> torch.Tensor:
-        y = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
+        y = initial_noise(shape, cond, generator)
         scheduler = self.sample_scheduler
         for t in scheduler.timesteps:
             steps = torch.full((shape[0],), int(t), device=cond.device, dtype=torch.long)
@@ -115,7 +123,7 @@ class CFMObjective:
         shape: tuple[int, ...],
         generator: torch.Generator | None = None,
     ) -> torch.Tensor:
-        y = torch.randn(shape, generator=generator, device=cond.device, dtype=cond.dtype)
+        y = initial_noise(shape, cond, generator)
         dt = 1.0 / self.num_inference_steps
         for i in range(self.num_inference_steps):
             tau = torch.full((shape[0],), 1.0 - i * dt, device=cond.device)

@@ -30,6 +30,8 @@ class TrainConfig:
     """Write a checkpoint every N steps (and at the end)."""
     seed: int = 0
     """Seeds data order, noise and initialisation."""
+    device: str = "cpu"
+    """cpu, cuda, or auto (cuda where one is present); checkpoints are written on the CPU."""
 
     def __post_init__(self):
         self.betas = tuple(self.betas)
@@ -42,6 +44,16 @@ class TrainConfig:
             raise ValueError(f"TrainConfig.ema_decay must be in [0, 1), got {self.ema_decay}")
         if self.warmup_steps < 0:
             raise ValueError("TrainConfig.warmup_steps must be >= 0")
+        if self.device not in ("cpu", "cuda", "auto"):
+            raise ValueError(f"TrainConfig.device must be cpu, cuda or auto, got {self.device!r}")
+
+    @property
+    def torch_device(self) -> str:
+        if self.device == "auto":
+            import torch  # deferred: the config is read by commands that need no torch
+
+            return "cuda" if torch.cuda.is_available() else "cpu"
+        return self.device
 
 
 @dataclass
@@ -70,6 +82,8 @@ class RunConfig:
     """Optimiser settings."""
     init: str | None = None
     """Checkpoint whose weights and normalisers start a fine-tune (step 0, a new optimiser)."""
+    representation: dict[str, Any] = field(default_factory=dict)
+    """Observation/action transforms (pacts_core.data.transforms), saved in the checkpoint."""
 
     def __post_init__(self):
         if isinstance(self.train, dict):
@@ -86,3 +100,11 @@ class RunConfig:
             raise ValueError(f"RunConfig.dataset list must hold paths, got {self.dataset}")
         if not self.output:
             raise ValueError("RunConfig.output is required")
+        if not isinstance(self.representation, dict) or set(self.representation) - {
+            "observation",
+            "action",
+        }:
+            raise ValueError(
+                "RunConfig.representation takes 'observation' and 'action', "
+                f"got {self.representation!r}"
+            )

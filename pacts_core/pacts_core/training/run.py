@@ -7,6 +7,7 @@ import numpy as np
 from pacts_core.checkpoint import read_checkpoint
 from pacts_core.data.episodes import EpisodeSource, load_episodes
 from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.data.transforms import Representation
 from pacts_core.data.windows import WindowDataset
 from pacts_core.models.configs import PolicyConfig
 from pacts_core.training.config import RunConfig
@@ -16,27 +17,34 @@ from pacts_core.training.trainer import Trainer
 def trainer_from_source(
     run: RunConfig, source: EpisodeSource, normalizers: dict[str, MinMaxNormalizer] | None = None
 ) -> Trainer:
-    """`normalizers` (state, action) default to a fit on the source's episodes."""
+    """`normalizers` (state, action) default to a fit on the source's episodes, as the
+    network sees them (after the run's representation)."""
+    action_dim = source.episodes[0].action.shape[1]
+    representation = Representation.from_dict(run.representation, source.state_names, action_dim)
+    episodes = [replace(e, state=representation.state_features(e.state)) for e in source.episodes]
     policy_fields = {**run.policy, "approach": run.approach}
     observation = dict(policy_fields.get("observation", {}))
-    observation["state_dim"] = source.episodes[0].state.shape[1]
-    if source.episodes[0].images is not None:
-        observation["image_shape"] = list(source.episodes[0].images.shape[1:3])
+    observation["state_dim"] = episodes[0].state.shape[1]
+    if episodes[0].images is not None:
+        observation["image_shape"] = list(episodes[0].images.shape[1:3])
     policy_fields["observation"] = observation
-    policy_fields["action_dim"] = source.episodes[0].action.shape[1]
+    policy_fields["action_dim"] = action_dim
     policy_fields["predicate_names"] = source.predicate_names
     config = PolicyConfig.from_dict(policy_fields)
     normalizers = normalizers or {
-        "state": MinMaxNormalizer.fit(np.concatenate([e.state for e in source.episodes])),
-        "action": MinMaxNormalizer.fit(np.concatenate([e.action for e in source.episodes])),
+        "state": MinMaxNormalizer.fit(np.concatenate([e.state for e in episodes]))
     }
     dataset = WindowDataset(
-        source.episodes,
+        episodes,
         config.observation.n_obs_steps,
         config.horizon,
         normalizers["state"],
-        normalizers["action"],
+        normalizers.get("action"),
+        [representation.offsets(e.state) for e in source.episodes]
+        if representation.action is not None
+        else None,
     )
+    normalizers["action"] = dataset.action_normalizer
     skill = run.skill or (source.tasks[0] if len(source.tasks) == 1 else "")
     metadata = {
         "skill": skill,
@@ -44,6 +52,7 @@ def trainer_from_source(
         "action_names": source.action_names,
         "fps": source.fps,
         "dataset": run.dataset,
+        "representation": representation.to_dict(),
     }
     return Trainer(config, run.train, dataset, normalizers, metadata, run.output)
 

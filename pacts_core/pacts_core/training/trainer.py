@@ -84,7 +84,8 @@ class Trainer:
                 f"batch_size {train_config.batch_size} is not divisible by {self.world_size} ranks"
             )
         seed_everything(train_config.seed)  # same initial weights on every rank
-        self.policy: Policy = make_policy(policy_config)
+        self.device = torch.device(train_config.torch_device)
+        self.policy: Policy = make_policy(policy_config).to(self.device)
         self.model = DistributedDataParallel(self.policy) if self.distributed else self.policy
         self.ema = AveragedModel(
             self.policy, multi_avg_fn=ema_average(train_config.ema_decay), use_buffers=True
@@ -149,6 +150,12 @@ class Trainer:
         """Loads model, EMA, optimiser, schedule and RNG from `path`; returns a warning for each
         way this run differs from the one that wrote it (the caller decides how to show them)."""
         data = read_checkpoint(path, with_training=True)
+        saved = data["config"].get("representation", {})
+        if saved != self.metadata.get("representation", {}):
+            raise CheckpointError(
+                f"{path} was trained with representation {saved}, this run asks for "
+                f"{self.metadata.get('representation', {})}: start a new run instead"
+            )
         warnings = resume_differences(data["config"], self.metadata, self.train_config)
         tensors, meta = data["training"]["tensors"], data["training"]["json"]
         self.policy.load_state_dict(
@@ -178,7 +185,8 @@ class Trainer:
         idx = batch_indices(
             len(self.dataset), cfg.batch_size, cfg.seed, self.step, self.rank, self.world_size
         )
-        loss, info = self.model(self.dataset.__getitems__(idx.tolist()))
+        batch = self.dataset.__getitems__(idx.tolist())
+        loss, info = self.model({k: v.to(self.device) for k, v in batch.items()})
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         info["grad_norm"] = float(

@@ -1,0 +1,220 @@
+"""Observation and action representations of a skill, named and saved in its checkpoint.
+
+A Representation maps environment units to what the network sees and back: observation
+transforms append features computed from the state, an action transform expresses each action
+relative to the current observation. Training (pacts_core.training.run), `load_policy(...)
+.sample()` and skill nodes all go through the same object, rebuilt from the checkpoint, so a
+shipped skill cannot be run in another frame than it was trained in.
+
+    representation:
+      action: {kind: delta, reference: [agent_x, agent_y]}
+      observation:
+        - {kind: goal_frame, block: t, goal: [400.0, 256.0, 0.0]}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+class RepresentationError(ValueError):
+    """A representation that does not fit the state or action names, or is malformed."""
+
+
+def _indices(names: list[str], wanted: list[str], what: str) -> list[int]:
+    missing = [n for n in wanted if n not in names]
+    if missing:
+        raise RepresentationError(f"{what} names state channel(s) {missing}; the state has {names}")
+    return [names.index(n) for n in wanted]
+
+
+@dataclass(frozen=True)
+class DeltaActions:
+    """Each action of a chunk minus state channels of the current observation (the last of the
+    history): a target position as an offset from where the agent is. Offsets span a small
+    range, so their normalisation resolves finer steps than absolute targets over the scene."""
+
+    reference: tuple[str, ...]
+    """State channels subtracted from the action channels, in action order (agent_x, agent_y)."""
+    kind = "delta"
+
+    def bind(self, state_names: list[str], action_dim: int) -> list[int]:
+        if len(self.reference) != action_dim:
+            raise RepresentationError(
+                f"delta actions need one reference per action channel: {action_dim} actions, "
+                f"reference {list(self.reference)}"
+            )
+        return _indices(state_names, list(self.reference), "delta actions' reference")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "reference": list(self.reference)}
+
+
+@dataclass(frozen=True)
+class GoalFrame:
+    """Appends a planar block's pose error in its goal's frame, and the agent's position in the
+    block's frame: [dx, dy, sin(dθ), cos(dθ), agent_u, agent_v] (px, px, -, -, px, px). Near the
+    goal these few pixels and radians are what the last pushes depend on."""
+
+    block: str
+    """Block name: the state has <block>_x, <block>_y, <block>_sin, <block>_cos."""
+    goal: tuple[float, float, float]
+    """The block's goal pose: x, y (px), angle (rad)."""
+    agent: tuple[str, str] = ("agent_x", "agent_y")
+    """State channels of the agent's position."""
+    kind = "goal_frame"
+    width = 6
+
+    def __post_init__(self) -> None:
+        if len(self.goal) != 3 or not all(np.isfinite(self.goal)):
+            raise RepresentationError(
+                f"goal_frame goal must be finite [x, y, angle], got {self.goal}"
+            )
+        if len(self.agent) != 2:
+            raise RepresentationError(f"goal_frame agent must name 2 channels, got {self.agent}")
+
+    def names(self) -> list[str]:
+        b = self.block
+        return [f"{b}_goal_dx", f"{b}_goal_dy", f"{b}_goal_dsin", f"{b}_goal_dcos"] + [
+            f"agent_in_{b}_u",
+            f"agent_in_{b}_v",
+        ]
+
+    def bind(self, state_names: list[str]) -> list[int]:
+        wanted = [f"{self.block}_{k}" for k in ("x", "y", "sin", "cos")] + list(self.agent)
+        return _indices(state_names, wanted, f"goal_frame of block {self.block!r}")
+
+    def features(self, state: np.ndarray, index: list[int]) -> np.ndarray:
+        x, y, s, c, ax, ay = (state[..., i] for i in index)
+        gx, gy, gtheta = self.goal
+        theta = np.arctan2(s, c)
+        g_cos, g_sin = np.cos(gtheta), np.sin(gtheta)
+        dx, dy = x - gx, y - gy
+        error_u = g_cos * dx + g_sin * dy  # the block's offset in the goal's axes
+        error_v = -g_sin * dx + g_cos * dy
+        dtheta = theta - gtheta
+        rx, ry = ax - x, ay - y
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        agent_u = cos_t * rx + sin_t * ry
+        agent_v = -sin_t * rx + cos_t * ry
+        return np.stack(
+            [error_u, error_v, np.sin(dtheta), np.cos(dtheta), agent_u, agent_v], axis=-1
+        ).astype(np.float32)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "block": self.block,
+            "goal": list(self.goal),
+            "agent": list(self.agent),
+        }
+
+
+ObservationTransform = GoalFrame
+OBSERVATION_KINDS = {"goal_frame": GoalFrame}
+ACTION_KINDS = {"delta": DeltaActions}
+
+
+def _build(kinds: dict[str, type], spec: Any, what: str):
+    if not isinstance(spec, dict) or "kind" not in spec:
+        raise RepresentationError(f"{what} must be a mapping with a 'kind', got {spec!r}")
+    fields = {k: v for k, v in spec.items() if k != "kind"}
+    kind = kinds.get(spec["kind"])
+    if kind is None:
+        raise RepresentationError(f"unknown {what} kind {spec['kind']!r}; known: {sorted(kinds)}")
+    for key in ("reference", "goal", "agent"):
+        if key in fields and isinstance(fields[key], list):
+            fields[key] = tuple(fields[key])
+    try:
+        return kind(**fields)
+    except TypeError as exc:
+        raise RepresentationError(f"{what} {spec['kind']!r}: {exc}") from None
+
+
+class Representation:
+    """A skill's observation and action transforms, bound to its state names and action size."""
+
+    def __init__(
+        self,
+        state_names: list[str],
+        action_dim: int,
+        observation: list[ObservationTransform] | None = None,
+        action: DeltaActions | None = None,
+    ) -> None:
+        self.state_names = list(state_names)
+        self.action_dim = action_dim
+        self.observation = list(observation or [])
+        self.action = action
+        self._observation_index = [t.bind(self.state_names) for t in self.observation]
+        self._action_index = action.bind(self.state_names, action_dim) if action else None
+
+    @classmethod
+    def from_dict(
+        cls, data: dict[str, Any] | None, state_names: list[str], action_dim: int
+    ) -> Representation:
+        data = data or {}
+        if not isinstance(data, dict) or set(data) - {"observation", "action"}:
+            raise RepresentationError(
+                f"representation takes 'observation' and 'action', got {data!r}"
+            )
+        observation = data.get("observation") or []
+        if not isinstance(observation, list):
+            raise RepresentationError("representation.observation must be a list of transforms")
+        return cls(
+            state_names,
+            action_dim,
+            [_build(OBSERVATION_KINDS, s, "observation transform") for s in observation],
+            _build(ACTION_KINDS, data["action"], "action transform")
+            if data.get("action")
+            else None,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.observation:
+            out["observation"] = [t.to_dict() for t in self.observation]
+        if self.action is not None:
+            out["action"] = self.action.to_dict()
+        return out
+
+    @property
+    def is_identity(self) -> bool:
+        return not self.observation and self.action is None
+
+    @property
+    def feature_names(self) -> list[str]:
+        """Names of the network's state channels: the state's, then each transform's."""
+        return self.state_names + [n for t in self.observation for n in t.names()]
+
+    def state_features(self, state: np.ndarray) -> np.ndarray:
+        """[..., D] env state -> [..., D'] network state (the state, then appended features)."""
+        state = np.asarray(state, dtype=np.float32)
+        if state.shape[-1] != len(self.state_names):
+            raise RepresentationError(
+                f"state has {state.shape[-1]} channels, the representation {len(self.state_names)}"
+            )
+        if not self.observation:
+            return state
+        parts = [state] + [
+            t.features(state, index)
+            for t, index in zip(self.observation, self._observation_index, strict=True)
+        ]
+        return np.concatenate(parts, axis=-1)
+
+    def offsets(self, state: np.ndarray) -> np.ndarray:
+        """[..., D] current state -> [..., A] what delta actions are relative to (0 if absolute)."""
+        state = np.asarray(state, dtype=np.float32)
+        if self._action_index is None:
+            return np.zeros((*state.shape[:-1], self.action_dim), np.float32)
+        return state[..., self._action_index]
+
+    def encode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:
+        """Env actions [..., H, A] from the observation `current_state` [..., D] -> network's."""
+        return actions - self.offsets(current_state)[..., None, :]
+
+    def decode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:
+        """The network's actions [..., H, A] -> env actions, for the observation they came from."""
+        return actions + self.offsets(current_state)[..., None, :]

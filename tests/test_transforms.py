@@ -1,0 +1,149 @@
+"""Observation/action representations: the transforms' maths, their use in training windows,
+in the checkpoint and in `load_policy(...).sample()`, and the errors for ones that do not fit."""
+
+import numpy as np
+import pytest
+import torch
+from pacts_core.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
+from pacts_core.data.normalize import MinMaxNormalizer
+from pacts_core.data.transforms import (
+    DeltaActions,
+    GoalFrame,
+    Representation,
+    RepresentationError,
+)
+from pacts_core.data.windows import EpisodeArrays, WindowDataset
+from pacts_core.inference import load_policy
+from pacts_core.training.run import trainer_from_source
+from policy_fixtures import bimodal_source, tiny_run
+
+PUSH_STATE = ["agent_x", "agent_y", "t_x", "t_y", "t_sin", "t_cos", "barrier_open"]
+DELTA = {"action": {"kind": "delta", "reference": ["x", "y"]}}
+
+
+def push_state(agent, block, angle):
+    return np.array([*agent, *block, np.sin(angle), np.cos(angle), 1.0], np.float32)
+
+
+def test_delta_actions_round_trip_against_the_current_state():
+    rep = Representation(["x", "y", "v"], 2, action=DeltaActions(("x", "y")))
+    state = np.array([[10.0, 20.0, 3.0], [11.0, 22.0, 3.0]], np.float32)  # [B, D], current
+    actions = np.array([[[12.0, 20.0], [14.0, 25.0]], [[11.0, 22.0], [0.0, 0.0]]], np.float32)
+    encoded = rep.encode_actions(actions, state)
+    np.testing.assert_array_equal(encoded[0], [[2.0, 0.0], [4.0, 5.0]])
+    np.testing.assert_array_equal(encoded[1], [[0.0, 0.0], [-11.0, -22.0]])
+    np.testing.assert_array_equal(rep.decode_actions(encoded, state), actions)
+
+
+def test_goal_frame_is_zero_at_the_goal_and_rotates_with_the_block():
+    goal = GoalFrame(block="t", goal=(300.0, 200.0, np.pi / 2))
+    rep = Representation(PUSH_STATE, 2, observation=[goal])
+    at_goal = rep.state_features(push_state((300.0, 180.0), (300.0, 200.0), np.pi / 2))
+    assert rep.feature_names[-6:] == [
+        "t_goal_dx",
+        "t_goal_dy",
+        "t_goal_dsin",
+        "t_goal_dcos",
+        "agent_in_t_u",
+        "agent_in_t_v",
+    ]
+    np.testing.assert_allclose(at_goal[:7], push_state((300, 180), (300, 200), np.pi / 2))
+    # At the goal: no error; the agent 20 px above (-y) a block turned 90 deg lies at u=-20.
+    np.testing.assert_allclose(at_goal[7:], [0, 0, 0, 1, -20, 0], atol=1e-4)
+    # 10 px to +x of the goal is 10 px along the goal's -v axis when the goal is turned 90 deg.
+    off = rep.state_features(push_state((0.0, 0.0), (310.0, 200.0), np.pi / 2 + 0.1))
+    np.testing.assert_allclose(off[7:11], [0, -10, np.sin(0.1), np.cos(0.1)], atol=1e-4)
+
+
+def test_representations_name_what_does_not_fit():
+    with pytest.raises(RepresentationError, match=r"state channel\(s\) \['q_x'"):
+        Representation(PUSH_STATE, 2, observation=[GoalFrame(block="q", goal=(0, 0, 0))])
+    with pytest.raises(RepresentationError, match="one reference per action channel"):
+        Representation(PUSH_STATE, 2, action=DeltaActions(("agent_x",)))
+    with pytest.raises(RepresentationError, match="unknown action transform kind 'polar'"):
+        Representation.from_dict({"action": {"kind": "polar"}}, PUSH_STATE, 2)
+    with pytest.raises(RepresentationError, match="takes 'observation' and 'action'"):
+        Representation.from_dict({"actions": {}}, PUSH_STATE, 2)
+    with pytest.raises(RepresentationError, match="goal must be finite"):
+        GoalFrame(block="t", goal=(0.0, np.nan, 0.0))
+    rep = Representation.from_dict(
+        {
+            "observation": [{"kind": "goal_frame", "block": "t", "goal": [1.0, 2.0, 0.5]}],
+            "action": {"kind": "delta", "reference": ["agent_x", "agent_y"]},
+        },
+        PUSH_STATE,
+        2,
+    )
+    assert Representation.from_dict(rep.to_dict(), PUSH_STATE, 2).to_dict() == rep.to_dict()
+    with pytest.raises(RepresentationError, match="state has 3 channels"):
+        rep.state_features(np.zeros((2, 3)))
+
+
+def test_windows_take_actions_relative_to_the_window_observation():
+    t = np.arange(5, dtype=np.float32)[:, None]
+    episode = EpisodeArrays(state=t * 10, action=t * 10 + 1)
+    identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
+    windows = WindowDataset([episode], 2, 3, identity, identity, [episode.state])
+    # Frame 1 observes state 10: actions 11, 21, 31 become 1, 11, 21.
+    assert windows[1]["action"][:, 0].tolist() == [1.0, 11.0, 21.0]
+    assert windows[4]["action"][:, 0].tolist() == [1.0, 1.0, 1.0]  # padded: 41 - 40
+    fitted = WindowDataset([episode], 2, 3, identity, None, [episode.state])
+    assert fitted.action_normalizer.low.tolist() == [1.0]
+    assert fitted.action_normalizer.high.tolist() == [21.0]  # over windows, not frames
+
+
+def test_a_delta_skill_samples_targets_in_env_units_from_its_checkpoint(tmp_path):
+    run = tiny_run(tmp_path / "run", steps=30)
+    run.representation = DELTA
+    trainer = trainer_from_source(run, bimodal_source(20))
+    trainer.fit()
+    saved = read_checkpoint(tmp_path / "run" / "last")
+    assert saved["config"]["representation"] == {
+        "action": {"kind": "delta", "reference": ["x", "y"]}
+    }
+    policy = load_policy(tmp_path / "run" / "last")
+    state = np.array([[0.1, -0.2], [0.15, -0.1]], np.float32)
+    actions, _ = policy.sample(state, seed=3)
+    # The same sample by hand: network output, unnormalised, plus the current position.
+    normalized = policy.state_normalizer.normalize(torch.from_numpy(state[None]))
+    raw, _ = policy.policy.sample({"state": normalized}, torch.Generator().manual_seed(3))
+    by_hand = policy.action_normalizer.unnormalize(raw)[0].numpy() + state[-1]
+    np.testing.assert_allclose(actions, by_hand, atol=1e-5)
+    shifted, _ = policy.sample(state + 1.0, seed=3)
+    assert not np.allclose(shifted, actions)
+
+
+def test_resume_refuses_another_representation(tmp_path):
+    run = tiny_run(tmp_path / "run", steps=10)
+    trainer_from_source(run, bimodal_source(10)).fit()
+    run.representation = DELTA
+    again = trainer_from_source(run, bimodal_source(10))
+    with pytest.raises(CheckpointError, match="trained with representation"):
+        again.resume(tmp_path / "run" / "last")
+
+
+def test_a_checkpoint_whose_representation_names_unknown_state_is_refused(tmp_path):
+    run = tiny_run(tmp_path / "run", steps=5)
+    run.representation = DELTA
+    trainer_from_source(run, bimodal_source(10)).fit()
+    data = read_checkpoint(tmp_path / "run" / "last")
+    config = {k: v for k, v in data["config"].items() if k != "format"}
+    config["representation"] = {"action": {"kind": "delta", "reference": ["x", "speed"]}}
+    write_checkpoint(
+        tmp_path / "bad", config=config, weights=data["weights"], normalizers=data["normalizers"]
+    )
+    with pytest.raises(CheckpointError, match=r"representation does not fit.*'speed'"):
+        load_policy(tmp_path / "bad")
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_a_policy_on_the_gpu_samples_what_it_samples_on_the_cpu(tmp_path):
+    run = tiny_run(tmp_path / "run", steps=5)
+    run.representation = DELTA
+    trainer_from_source(run, bimodal_source(10)).fit()
+    state = np.array([[0.1, -0.2], [0.15, -0.1]], np.float32)
+    cpu, _ = load_policy(tmp_path / "run" / "last").sample(state, seed=1)
+    gpu_policy = load_policy(tmp_path / "run" / "last", device="cuda")
+    gpu_policy.compile("trace")
+    gpu, _ = gpu_policy.sample(state, seed=1)
+    np.testing.assert_allclose(gpu, cpu, atol=1e-3)
