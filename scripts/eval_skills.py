@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
 from pacts_core.inference import load_policy
-from sim_bridge.envs.push_barrier import align_start_options
+from sim_bridge.envs.push_barrier import align_start_options, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
 
@@ -50,11 +50,14 @@ def cube_skills():
                            f"(holding {c})": False}, starts(c)) for c in COLORS}
 
 
-def push_skills():
+def push_skills(start: str = "scene"):
+    """`start`: align skills from the scene (block on the start side) or from `through`
+    starts (the block just past the gap: what an alignment skill meets after a transit)."""
     skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
+    starts = through_start_options if start == "through" else align_start_options
     for b in BLOCK_NAMES:
         skills[f"align_{b}"] = ({f"(through {b})": True, f"(aligned {b})": True},
-                                partial(align_start_options, b))
+                                partial(starts, b))
     return skills
 
 
@@ -76,10 +79,12 @@ def main() -> int:
     parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
     parser.add_argument("--perturb", metavar="KIND", help="a perturbation of the env, mid-episode")
     parser.add_argument("--perturb-at", type=int, default=40, help="steps into each episode")
+    parser.add_argument("--start", choices=["scene", "through"], default="scene",
+                        help="push_barrier align skills: start on the start side or through")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env_id, skills_of, max_steps = ENVS[args.env]
-    skills = skills_of()
+    skills = skills_of(args.start) if args.env == "push_barrier" else skills_of()
     if args.chains:
         if args.env != "cube_packing" or args.skills or args.perturb:
             parser.error("--chains needs --env cube_packing and runs all four skills "

@@ -92,8 +92,9 @@ class Producer(Node):
 
     def execute(self, handle):
         goal = handle.request.goal
-        if goal == "forever":  # until the client cancels it
-            while not handle.is_cancel_requested:
+        if goal == "forever":  # until the client cancels it (or a failed test gives up)
+            deadline = time.monotonic() + 30.0
+            while not handle.is_cancel_requested and time.monotonic() < deadline:
                 time.sleep(0.02)
             handle.canceled()
             self.cancelled.append(goal)

@@ -314,3 +314,21 @@ def test_align_start_options_are_seeded_and_name_a_bad_block():
     assert align_start_options("l", 3)["aligned"] in ([], ["t"])
     with pytest.raises(ValueError, match="unknown block 'x'"):
         align_start_options("x", 0)
+
+
+def test_through_start_options_place_the_block_past_the_gap():
+    from sim_bridge.envs.push_barrier import through_start_options
+
+    env = PushBarrierEnv()
+    others = set()
+    for seed in range(12):
+        options = through_start_options("t", seed)
+        assert options == through_start_options("t", seed)  # seeded
+        _, info = env.reset(seed=seed, options=options)
+        predicates = dict(zip(env.predicate_names, info["predicates"], strict=True))
+        assert predicates["(barrier_open)"] and predicates["(through t)"]
+        assert not predicates["(aligned t)"]
+        others.add((bool(predicates["(through l)"]), bool(predicates["(aligned l)"])))
+    assert others == {(False, False), (True, False), (True, True)}  # the L: all three states
+    with pytest.raises(ValueError, match="unknown block 'x'"):
+        through_start_options("x", 0)

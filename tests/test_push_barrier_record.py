@@ -174,3 +174,23 @@ def test_a_lead_in_hands_its_last_state_to_the_expert_unrecorded():
     assert frames["observation.predicates"][-1].all()
     assert demonstration(env, PushBarrierExpert(seed=SEED), seed=SEED, reset_options=options,
                          lead_in=lambda env, obs: None) is None
+
+
+def test_through_starts_record_alignment_demonstrations(tmp_path):
+    """start=through: each episode starts with one block just past the open gap and ends the
+    step it is aligned; the toolkit cuts the whole episode as that block's align segment."""
+    root = record_push_barrier(tmp_path / "through", episodes=3, seed=50_000, camera=False,
+                               start="through")
+    ds = LeRobotDataset(root)
+    names = ds.features["observation.predicates"]["names"]
+    for episode in range(ds.num_episodes):
+        frames = ds.episode(episode)
+        labels, skills = frames["observation.predicates"], frames["skill_index"][:, 0]
+        block = SKILLS[skills[0]][-1]
+        through, aligned = names.index(f"(through {block})"), names.index(f"(aligned {block})")
+        assert labels[0, names.index("(barrier_open)")] == 1 and labels[0, through] == 1
+        assert labels[0, aligned] == 0 and labels[-1, aligned] == 1
+        assert labels[:-1, aligned].sum() == 0  # it ends the first step the block is aligned
+        assert set(skills) == {SKILLS.index(f"align_{block}")}
+    with pytest.raises(ValueError, match="start must be one of"):
+        record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, start="gap")

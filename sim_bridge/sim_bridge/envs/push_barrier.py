@@ -37,6 +37,22 @@ def align_start_options(block: str, seed: int) -> dict:
             "aligned": [b for b in BLOCK_NAMES if b != block and rng.random() < 0.5]}
 
 
+def through_start_options(block: str, seed: int) -> dict:
+    """Reset options of a seeded alignment start for `block`: the barrier open, the block just
+    through the gap, and the other block, drawn from the seed, still on the start side, through
+    or aligned (1/3 each): the states an alignment skill meets once a transit skill is done."""
+    if block not in BLOCK_NAMES:
+        raise ValueError(f"unknown block {block!r}; known: {list(BLOCK_NAMES)}")
+    rng = np.random.default_rng(seed)
+    other = rng.integers(3)
+    others = [b for b in BLOCK_NAMES if b != block]
+    return {
+        "barrier_open": True,
+        "through": [block] + (others if other == 1 else []),
+        "aligned": others if other == 2 else [],
+    }
+
+
 class PushBarrierEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 

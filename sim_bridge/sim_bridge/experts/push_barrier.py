@@ -16,12 +16,14 @@ import numpy as np
 import shapely
 import shapely.ops
 
+from sim_bridge.envs.push_barrier import through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
 from sim_bridge.experts.push_barrier_paths import ramped_targets_along, shortest_path
 from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
 
 SKILLS = ("open_barrier", "align_t", "align_l")
+STARTS = ("scene", "through")
 TASK = "open the barrier and align both blocks"
 
 
@@ -211,6 +213,7 @@ def record_push_barrier(
     env_kwargs: dict | None = None,
     close_barrier_late: float = 0.0,
     close_barrier_early: float = 0.0,
+    start: str = "scene",
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
@@ -223,11 +226,16 @@ def record_push_barrier(
     barrier. `close_barrier_early`: the fraction in which it is closed in front of a block
     being aligned, 5-60 steps into that align (drawn from the seed too); the expert goes back
     to the button, so the toolkit cuts an interrupted align attempt and a second open_barrier
-    segment from the episode. `env_kwargs` go to gym.make."""
+    segment from the episode. `start`: "scene" (the task from its start) or "through"
+    (alignment demonstrations: a block just through the open gap, the other placed as
+    `through_start_options` draws it, the episode ending once the block is aligned; cheap data
+    for the hard phase). `env_kwargs` go to gym.make."""
     for name, value in (("close_barrier_late", close_barrier_late),
                         ("close_barrier_early", close_barrier_early)):
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"{name} must lie in [0, 1], got {value}")
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {STARTS}, got {start!r}")
     expert = dict(expert or {})
     if isinstance(expert.get("planner"), dict):  # e.g. --expert-arg planner.candidates=8
         expert["planner"] = PushPlannerConfig(**expert["planner"])
@@ -240,9 +248,18 @@ def record_push_barrier(
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
             **_closings(s, close_barrier_late, close_barrier_early),
+            **(_through_start(s) if start == "through" else {}),
         ),
         env_kwargs=env_kwargs,
     )
+
+
+def _through_start(seed: int) -> dict:
+    """Which block episode `seed` aligns from just through the gap, and how the other lies."""
+    block = BLOCK_NAMES[int(np.random.default_rng(seed + 7_777).integers(len(BLOCK_NAMES)))]
+    options = through_start_options(block, seed)
+    others = [b for b in BLOCK_NAMES if b != block]
+    return {"reset_options": options, "order": [block, *others], "until_aligned": block}
 
 
 def _closings(seed: int, late: float, early: float) -> dict:
@@ -264,6 +281,7 @@ def demonstration(
     close_barrier_early_after: int | None = None,
     reset_options: dict | None = None,
     lead_in: Callable | None = None,
+    until_aligned: str | None = None,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
@@ -276,7 +294,8 @@ def demonstration(
     back to the button. `reset_options` go to env.reset. `lead_in(env, obs)` drives the env
     first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
     drop the episode: a learned policy there gives DAgger-style corrections from the states
-    that policy reaches."""
+    that policy reaches. `until_aligned`: end the episode (a success) once that block is
+    aligned, whatever the other's state."""
     obs, info = env.reset(seed=seed, options=reset_options)
     if lead_in is not None:
         handed_over = lead_in(env, obs)
@@ -306,7 +325,8 @@ def demonstration(
         skill = expert.skill
         add(action, skill)
         obs, _, terminated, truncated, info = env.step(action)
-        if terminated:
+        if terminated or (until_aligned is not None and u.world.coverage(until_aligned)
+                          >= u.layout.success_coverage):
             add(action, skill)
             break
         if truncated:
