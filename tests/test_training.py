@@ -259,3 +259,15 @@ def test_resume_names_a_changed_dataset():
     assert resume_differences(saved, {"dataset": "demos/a"}, TrainConfig(steps=100)) == []
     (warning,) = resume_differences(saved, {"dataset": "demos/b"}, TrainConfig(steps=100))
     assert "demos/a -> demos/b" in warning and "normalisers are refit" in warning
+
+
+def test_set_given_twice_keeps_both_lists():
+    from pacts_core.cli import build_parser
+    from pacts_core.training.cli import load_run_config
+
+    args = build_parser("train").parse_args(
+        ["train", "--set", "dataset=d", "output=o", "--set", "representation={action: null}"]
+    )
+    assert args.set == ["dataset=d", "output=o", "representation={action: null}"]
+    run = load_run_config(None, args.set)
+    assert (run.dataset, run.output, run.representation) == ("d", "o", {"action": None})

@@ -61,6 +61,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--set",
         nargs="*",
+        action="extend",  # --set given twice keeps both lists
         default=[],
         metavar="KEY=VALUE",
         help="dotted overrides, e.g. train.steps=500",
