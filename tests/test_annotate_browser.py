@@ -121,7 +121,10 @@ def test_oracle_suggestions_with_one_correction(recorded, domain, driver, tmp_pa
     red = domain.index("(packed red)")
     packed_at = int(np.flatnonzero(oracle[:, red])[0])
     late = 10
-    with AnnotateServer(recorded, "--pddl", PDDL, "--keyframes", keyframes) as server:
+    exported = tmp_path / "skills"
+    with AnnotateServer(
+        recorded, "--pddl", PDDL, "--keyframes", keyframes, "--output-dir", exported
+    ) as server:
         assert open_page(driver, server.url) == "1"
         driver.execute_script("document.getElementById('status').textContent = ''")
         body(driver).send_keys("o")
@@ -130,6 +133,20 @@ def test_oracle_suggestions_with_one_correction(recorded, domain, driver, tmp_pa
         press(driver, "(packed red)", "x")  # the oracle's keyframe of (packed red) is removed
         go_to(driver, packed_at + late)
         press(driver, "(packed red)", "t")  # and set 10 frames later, as a person might
+        driver.find_element(By.ID, "export").click()
+        message = wait_for(
+            lambda: (
+                (text := driver.find_element(By.ID, "export-message").text).startswith(
+                    ("done", "failed")
+                )
+                and text
+            ),
+            timeout_s=60,
+            what="the export",
+        )
+        assert message == "done: wrote 4 dataset(s)", message
+    for color in ("red", "green", "blue", "yellow"):
+        assert LeRobotDataset(exported / f"pack_{color}").num_episodes == 1
     annotation = load_annotation(keyframes, domain)
     labels = dense_labels(annotation.episodes[0], len(oracle), domain)
     agreement = label_agreement(labels, oracle, domain, TOLERANCE)
