@@ -36,12 +36,10 @@ if [ "$SMOKE" = 1 ]; then
   WORK=runs/push_barrier_table_smoke
   DEMOS=2 TRAIN_STEPS=20 BATCH=16 SEEDS=2 MAX_STEPS=48
   REPORT="$WORK/report/push_barrier.md"
-  NOTES=()
 else
   WORK=runs/push_barrier_table
   DEMOS=40 TRAIN_STEPS=1000 BATCH=64 SEEDS=7 MAX_STEPS=800
   REPORT=docs/results/push_barrier.md
-  NOTES=(configs/push_barrier/report_notes.md)
 fi
 mkdir -p "$WORK/logs" "$WORK/results"
 TIMES="$WORK/stage_seconds.txt"
@@ -116,13 +114,11 @@ budget_note() {  # the measured wall time of every stage, as a Markdown note for
   } > "$WORK/budget.md"
 }
 
-report() {
+report() {  # every number in it comes from this run: no hand-written notes are appended
   budget_note
-  local notes=("$WORK/budget.md")
-  for n in "${NOTES[@]}"; do [ -f "$n" ] && notes+=("$n"); done
   "$PACTS" eval report --results "$WORK/results" --out "$REPORT" \
     --title "PushBarrier: the single-policy table" \
-    --command "bash scripts/push_barrier_table.sh" --notes "${notes[@]}"
+    --command "bash scripts/push_barrier_table.sh" --notes "$WORK/budget.md"
 }
 
 if [ "$REPORT_ONLY" = 0 ]; then
