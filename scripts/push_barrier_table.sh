@@ -6,8 +6,11 @@
 #   3. evaluate each row over seeded rollouts      (pacts eval run)
 #   4. write docs/results/push_barrier.md and its PNGs  (pacts eval report)
 #
-# usage: bash scripts/push_barrier_table.sh [--smoke] [--report-only]
+# usage: bash scripts/push_barrier_table.sh [--smoke | --gpu] [--report-only]
 #   --smoke        tiny budgets, everything under runs/push_barrier_table_smoke (a minute or two)
+#   --gpu          Diffusion Policy scale where a GPU is lent: UNet (256, 512, 1024), 200
+#                  demonstrations, 20 000 steps at batch 256, train.device=auto, under
+#                  runs/push_barrier_table_gpu (its report beside it, not in docs/)
 #   --report-only  rebuild the report from the results already under the work folder
 # Finished stages are skipped when their outputs exist: delete the work folder
 # (runs/push_barrier_table) to start over. JOBS (default 2) trainings run at once.
@@ -15,12 +18,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 SMOKE=0
+GPU=0
 REPORT_ONLY=0
 for arg in "$@"; do
   case "$arg" in
     --smoke) SMOKE=1 ;;
+    --gpu) GPU=1 ;;
     --report-only) REPORT_ONLY=1 ;;
-    *) echo "usage: $0 [--smoke] [--report-only]" >&2; exit 2 ;;
+    *) echo "usage: $0 [--smoke | --gpu] [--report-only]" >&2; exit 2 ;;
   esac
 done
 
@@ -32,9 +37,16 @@ JOBS=${JOBS:-2}
 source configs/push_barrier/settings.env
 SETTINGS="ddpm_unet ddpm_transformer cfm_unet cfm_transformer"
 
+DEVICE=cpu
 if [ "$SMOKE" = 1 ]; then
   WORK=runs/push_barrier_table_smoke
   DEMOS=2 TRAIN_STEPS=20 BATCH=16 SEEDS=2 MAX_STEPS=48
+  REPORT="$WORK/report/push_barrier.md"
+elif [ "$GPU" = 1 ]; then
+  WORK=runs/push_barrier_table_gpu
+  DEMOS=200 TRAIN_STEPS=20000 BATCH=256 SEEDS=7 MAX_STEPS=800 DEVICE=auto
+  BACKBONE_unet='{kind: unet, down_dims: [256, 512, 1024], kernel_size: 5, n_groups: 8, diffusion_step_embed_dim: 128}'
+  BACKBONE_transformer='{kind: transformer, n_layer: 8, n_head: 4, n_emb: 256}'
   REPORT="$WORK/report/push_barrier.md"
 else
   WORK=runs/push_barrier_table
@@ -61,7 +73,8 @@ train_one() {  # train_one SETTING APPROACH
   local setting=$1 approach=$2 out="$WORK/runs/$1/$2"
   [ -f "$out/done" ] && return 0
   local sets=("dataset=$WORK/demos" "output=$out" "train.steps=$TRAIN_STEPS"
-              "train.batch_size=$BATCH" "train.checkpoint_every=$TRAIN_STEPS")
+              "train.batch_size=$BATCH" "train.checkpoint_every=$TRAIN_STEPS"
+              "train.device=$DEVICE")
   if [ "$setting" != shared ]; then
     local objective=${setting%_*} backbone=${setting#*_}
     local b="BACKBONE_$backbone" o="OBJECTIVE_$objective"
@@ -78,7 +91,7 @@ train_one() {  # train_one SETTING APPROACH
   fi
 }
 export -f train_one
-export PACTS WORK TRAIN_STEPS BATCH BACKBONE_unet BACKBONE_transformer OBJECTIVE_ddpm OBJECTIVE_cfm
+export PACTS WORK TRAIN_STEPS BATCH DEVICE BACKBONE_unet BACKBONE_transformer OBJECTIVE_ddpm OBJECTIVE_cfm
 
 train_all() {
   { echo shared predicate_only

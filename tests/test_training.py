@@ -271,3 +271,14 @@ def test_set_given_twice_keeps_both_lists():
     assert args.set == ["dataset=d", "output=o", "representation={action: null}"]
     run = load_run_config(None, args.set)
     assert (run.dataset, run.output, run.representation) == ("d", "o", {"action": None})
+
+
+def test_train_device_is_checked_and_auto_picks_what_is_there():
+    import torch
+    from pacts_core.training.config import TrainConfig
+
+    assert TrainConfig(device="auto").torch_device == (
+        "cuda" if torch.cuda.is_available() else "cpu"
+    )
+    with pytest.raises(ValueError, match="cpu, cuda or auto"):
+        TrainConfig(device="tpu")
