@@ -31,20 +31,16 @@ from pacts_core.toolkit.segment import (
 from pacts_core.toolkit.skills import load_skills, skills_from_mapping
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
+def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
+    """The dataset and its PDDL, as every toolkit verb takes them."""
     parser.add_argument("dataset", type=Path, help="input LeRobot v3 dataset (never modified)")
     parser.add_argument("--pddl", type=Path, help="folder with domain.pddl and problem.pddl")
     parser.add_argument("--domain", type=Path, help="PDDL domain (overrides --pddl)")
     parser.add_argument("--problem", type=Path, help="PDDL problem (overrides --pddl)")
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--annotations", type=Path, help="keyframe annotation YAML")
-    source.add_argument(
-        "--from-oracle",
-        nargs="?",
-        const=ORACLE_FEATURE,
-        metavar="FEATURE",
-        help=f"derive keyframes from an oracle feature (default {ORACLE_FEATURE})",
-    )
+
+
+def add_segmentation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The skills and how their segments are cut."""
     parser.add_argument(
         "--skills",
         type=Path,
@@ -58,6 +54,20 @@ def _common(parser: argparse.ArgumentParser) -> None:
         default=INTERRUPTION_FRAMES,
         help="frames of an interruption an interrupted attempt keeps (docs/toolkit.md)",
     )
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    add_dataset_arguments(parser)
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--annotations", type=Path, help="keyframe annotation YAML")
+    source.add_argument(
+        "--from-oracle",
+        nargs="?",
+        const=ORACLE_FEATURE,
+        metavar="FEATURE",
+        help=f"derive keyframes from an oracle feature (default {ORACLE_FEATURE})",
+    )
+    add_segmentation_arguments(parser)
     parser.add_argument("--labels-feature", default=LABELS_FEATURE)
     parser.add_argument("--video-codec", default="libx264", help="codec of re-encoded videos")
     parser.add_argument("--video-crf", type=int, default=23)

@@ -8,10 +8,10 @@ import socket
 import sys
 from pathlib import Path
 
-from pacts_core.data.lerobot import LeRobotFormatError, VideoEncoding
+from pacts_core.data.lerobot import LeRobotFormatError
 from pacts_core.toolkit.annotation import AnnotationError
+from pacts_core.toolkit.cli import add_dataset_arguments, add_segmentation_arguments
 from pacts_core.toolkit.labels import ORACLE_FEATURE
-from pacts_core.toolkit.segment import INTERRUPTION_FRAMES
 
 log = logging.getLogger("pacts.annotate")
 
@@ -24,10 +24,8 @@ def register(subparsers) -> None:
         "LeRobot v3 dataset. Every change is saved to the keyframes YAML that "
         "`pacts label --annotations` reads; the dataset is only read.",
     )
-    parser.add_argument("dataset", type=Path, help="LeRobot v3 dataset (never modified)")
-    parser.add_argument("--pddl", type=Path, help="folder with domain.pddl and problem.pddl")
-    parser.add_argument("--domain", type=Path, help="PDDL domain (overrides --pddl)")
-    parser.add_argument("--problem", type=Path, help="PDDL problem (overrides --pddl)")
+    add_dataset_arguments(parser)
+    add_segmentation_arguments(parser)
     parser.add_argument(
         "--keyframes",
         type=Path,
@@ -35,9 +33,6 @@ def register(subparsers) -> None:
         "(default: <dataset folder name>.keyframes.yaml in the current folder)",
     )
     parser.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free)")
-    parser.add_argument("--skills", type=Path, help="skills YAML, as for pacts segment")
-    parser.add_argument("--min-hold", type=int, default=1, help="steps effects must hold")
-    parser.add_argument("--interruption-frames", type=int, default=INTERRUPTION_FRAMES)
     parser.add_argument(
         "--oracle", default=ORACLE_FEATURE, help="oracle feature shown beside the labels"
     )
@@ -68,7 +63,6 @@ def run(args: argparse.Namespace) -> int:
             oracle_feature=args.oracle,
             output_dir=args.output_dir,
             labelled_output=args.labelled_output,
-            video=VideoEncoding(),
         )
     except (AnnotationError, LeRobotFormatError, ValueError, FileNotFoundError) as exc:
         error = str(exc)  # served too, so the page says what is wrong; nothing is written
