@@ -9,6 +9,7 @@ from pacts_core.data.normalize import MinMaxNormalizer
 from pacts_core.data.transforms import (
     DeltaActions,
     GoalFrame,
+    IncrementActions,
     Representation,
     RepresentationError,
 )
@@ -33,6 +34,18 @@ def test_delta_actions_round_trip_against_the_current_state():
     np.testing.assert_array_equal(encoded[0], [[2.0, 0.0], [4.0, 5.0]])
     np.testing.assert_array_equal(encoded[1], [[0.0, 0.0], [-11.0, -22.0]])
     np.testing.assert_array_equal(rep.decode_actions(encoded, state), actions)
+
+
+def test_increments_are_steps_from_the_agent_and_sum_back():
+    rep = Representation(["x", "y"], 2, action=IncrementActions(("x", "y")))
+    state = np.array([[10.0, 20.0]], np.float32)
+    actions = np.array([[[12.0, 20.0], [14.0, 25.0], [13.0, 25.0]]], np.float32)
+    encoded = rep.encode_actions(actions, state)
+    np.testing.assert_array_equal(encoded[0], [[2.0, 0.0], [2.0, 5.0], [-1.0, 0.0]])
+    np.testing.assert_allclose(rep.decode_actions(encoded, state), actions)
+    assert Representation.from_dict(rep.to_dict(), ["x", "y"], 2).to_dict() == {
+        "action": {"kind": "increments", "reference": ["x", "y"]}
+    }
 
 
 def test_goal_frame_is_zero_at_the_goal_and_rotates_with_the_block():
@@ -83,11 +96,13 @@ def test_windows_take_actions_relative_to_the_window_observation():
     t = np.arange(5, dtype=np.float32)[:, None]
     episode = EpisodeArrays(state=t * 10, action=t * 10 + 1)
     identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
-    windows = WindowDataset([episode], 2, 3, identity, identity, [episode.state])
+    rep = Representation(["x"], 1, action=DeltaActions(("x",)))
+    encode = lambda chunks, frames: rep.encode_actions(chunks, episode.state[frames])  # noqa: E731
+    windows = WindowDataset([episode], 2, 3, identity, identity, encode)
     # Frame 1 observes state 10: actions 11, 21, 31 become 1, 11, 21.
     assert windows[1]["action"][:, 0].tolist() == [1.0, 11.0, 21.0]
     assert windows[4]["action"][:, 0].tolist() == [1.0, 1.0, 1.0]  # padded: 41 - 40
-    fitted = WindowDataset([episode], 2, 3, identity, None, [episode.state])
+    fitted = WindowDataset([episode], 2, 3, identity, None, encode)
     assert fitted.action_normalizer.low.tolist() == [1.0]
     assert fitted.action_normalizer.high.tolist() == [21.0]  # over windows, not frames
 

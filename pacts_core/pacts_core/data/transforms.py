@@ -54,6 +54,16 @@ class DeltaActions:
 
 
 @dataclass(frozen=True)
+class IncrementActions(DeltaActions):
+    """The chunk as steps: its first action minus the reference state channels, each later
+    action minus the one before. Steps span what the agent moves in one control step (tens of
+    px), not in a whole chunk (hundreds), so their normalisation is finer still than deltas';
+    decoding sums them, so the error of late rows is the sum of the steps' errors."""
+
+    kind = "increments"
+
+
+@dataclass(frozen=True)
 class GoalFrame:
     """Appends a planar block's pose error in its goal's frame, and the agent's position in the
     block's frame: [dx, dy, sin(dθ), cos(dθ), agent_u, agent_v] (px, px, -, -, px, px). Near the
@@ -115,7 +125,7 @@ class GoalFrame:
 
 ObservationTransform = GoalFrame
 OBSERVATION_KINDS = {"goal_frame": GoalFrame}
-ACTION_KINDS = {"delta": DeltaActions}
+ACTION_KINDS = {"delta": DeltaActions, "increments": IncrementActions}
 
 
 def _build(kinds: dict[str, type], spec: Any, what: str):
@@ -213,8 +223,13 @@ class Representation:
 
     def encode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:
         """Env actions [..., H, A] from the observation `current_state` [..., D] -> network's."""
-        return actions - self.offsets(current_state)[..., None, :]
+        relative = actions - self.offsets(current_state)[..., None, :]
+        if isinstance(self.action, IncrementActions):
+            relative = np.concatenate([relative[..., :1, :], np.diff(relative, axis=-2)], axis=-2)
+        return relative
 
     def decode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:
         """The network's actions [..., H, A] -> env actions, for the observation they came from."""
+        if isinstance(self.action, IncrementActions):
+            actions = np.cumsum(actions, axis=-2)
         return actions + self.offsets(current_state)[..., None, :]

@@ -49,11 +49,12 @@ class WindowDataset(torch.utils.data.Dataset):
         horizon: int,
         state_normalizer: MinMaxNormalizer,
         action_normalizer: MinMaxNormalizer | None = None,
-        action_offsets: list[np.ndarray] | None = None,
+        encode_actions=None,
     ):
-        """`action_offsets` [T, A] per episode: a window's actions are taken relative to the
-        offset at its observation's frame (delta actions). `action_normalizer` None: fit on the
-        windows' actions, then kept as `self.action_normalizer`."""
+        """`encode_actions(chunks [N, H, A], frames [N])`: the network's form of each window's
+        chunk, given the index of the window's observation frame among all episodes' frames
+        (e.g. Representation.encode_actions against that frame's state). `action_normalizer`
+        None: fit on the windows' (encoded) actions, then kept as `self.action_normalizer`."""
         if not episodes:
             raise ValueError("no episodes to train on")
         self.state = state_normalizer.normalize(
@@ -99,13 +100,8 @@ class WindowDataset(torch.utils.data.Dataset):
         )
         actions = np.concatenate([e.action for e in episodes]).astype(np.float32)
         windows = actions[self.action_index.numpy()]  # [N, H, A], every window's chunk
-        if action_offsets is not None:
-            offsets = np.concatenate(action_offsets).astype(np.float32)
-            if offsets.shape != actions.shape:
-                raise ValueError(
-                    f"action offsets have shape {offsets.shape}, actions {actions.shape}"
-                )
-            windows = windows - offsets[base][:, None, :]
+        if encode_actions is not None:
+            windows = np.asarray(encode_actions(windows, base), dtype=np.float32)
         self.action_normalizer = action_normalizer or MinMaxNormalizer.fit(windows)
         self.action_windows = self.action_normalizer.normalize(torch.from_numpy(windows))
 

@@ -1,5 +1,6 @@
 """Builds a Trainer from a RunConfig: dataset -> normalisers -> policy config -> trainer."""
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -40,9 +41,7 @@ def trainer_from_source(
         config.horizon,
         normalizers["state"],
         normalizers.get("action"),
-        [representation.offsets(e.state) for e in source.episodes]
-        if representation.action is not None
-        else None,
+        window_encoder(representation, source.episodes),
     )
     normalizers["action"] = dataset.action_normalizer
     skill = run.skill or (source.tasks[0] if len(source.tasks) == 1 else "")
@@ -55,6 +54,14 @@ def trainer_from_source(
         "representation": representation.to_dict(),
     }
     return Trainer(config, run.train, dataset, normalizers, metadata, run.output)
+
+
+def window_encoder(representation: Representation, episodes: list) -> Callable | None:
+    """The representation's action encoding against each window's observed (env) state."""
+    if representation.action is None:
+        return None
+    states = np.concatenate([e.state for e in episodes])
+    return lambda chunks, frames: representation.encode_actions(chunks, states[frames])
 
 
 def trainer_from_run(run: RunConfig) -> Trainer:
