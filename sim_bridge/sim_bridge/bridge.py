@@ -9,14 +9,12 @@ import numpy as np
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
-ENV_IDS = {"cube_packing": "PACTS/CubePacking-v0", "push_barrier": "PACTS/PushBarrier-v0"}
-
-
-def hold_command(env_name: str, state: np.ndarray) -> np.ndarray:
-    """The command that keeps the robot where it is: gripper/agent at its position, gripper open."""
-    if env_name == "cube_packing":
-        return np.array([state[0], state[1], state[2], 0.0], dtype=np.float32)
-    return np.array(state[:2], dtype=np.float32)
+ENV_IDS = {
+    "cube_packing": "PACTS/CubePacking-v0",
+    "push_barrier": "PACTS/PushBarrier-v0",
+    "robosuite_pick_place": "PACTS/RobosuitePickPlace-v0",
+    "robosuite_stack": "PACTS/RobosuiteStack-v0",
+}
 
 
 @dataclass
@@ -65,7 +63,7 @@ class SimBridge:
         self.steps = 0
         self.queue.clear()
         self._set_obs(obs, info, 0.0)
-        self.command = hold_command(self.env_name, self.state)
+        self.command = self.unwrapped.hold_action()
         return self.last
 
     def _set_obs(self, obs, info, reward: float) -> None:

@@ -28,8 +28,8 @@ KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 class SimBridgeNode(Node):
     def __init__(self, **node_options):
         super().__init__("sim_bridge", **node_options)
-        env = declare(self, "env", "cube_packing", "simulator: cube_packing | push_barrier",
-                      read_only=True)
+        env = declare(self, "env", "cube_packing", "simulator: cube_packing | push_barrier | "
+                      "robosuite_pick_place | robosuite_stack", read_only=True)
         seed = declare(self, "seed", 0, "seed of the first episode", read_only=True)
         camera = declare(self, "camera", False, "publish /camera/image_raw", read_only=True)
         rate = declare(self, "rate_hz", 0.0, "control rate (0: the env's own)", read_only=True,

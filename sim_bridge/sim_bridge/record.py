@@ -13,6 +13,8 @@ from pacts_core.training.cli import apply_overrides
 RECORDERS = {
     "cube_packing": "sim_bridge.experts.cube_packing:record_cube_packing",
     "push_barrier": "sim_bridge.experts.push_barrier:record_push_barrier",
+    "robosuite_pick_place": "sim_bridge.experts.robosuite_tasks:record_robosuite_pick_place",
+    "robosuite_stack": "sim_bridge.experts.robosuite_tasks:record_robosuite_stack",
 }
 
 
@@ -27,7 +29,8 @@ def register(subparsers) -> None:
     parser.add_argument("--out", required=True, type=Path, help="dataset folder (must not exist)")
     parser.add_argument("--episodes", type=int, default=50, help="successful episodes to write")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
-    parser.add_argument("--camera", action="store_true", help="also record the 96 x 96 camera")
+    parser.add_argument("--camera", action="store_true",
+                        help="also record the camera (96 x 96; robosuite: 84 x 84 agentview)")
     parser.add_argument("--env-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="keyword argument of the env (a YAML value), e.g. start_noise_xy=0.03")
     parser.add_argument("--expert-arg", action="append", default=[], metavar="KEY=VALUE",

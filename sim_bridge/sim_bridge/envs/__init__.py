@@ -12,3 +12,13 @@ register(
     entry_point="sim_bridge.envs.push_barrier:PushBarrierEnv",
     max_episode_steps=1000,
 )
+register(
+    id="PACTS/RobosuitePickPlace-v0",
+    entry_point="sim_bridge.envs.robosuite_tasks:PickPlaceEnv",
+    max_episode_steps=1500,
+)
+register(
+    id="PACTS/RobosuiteStack-v0",
+    entry_point="sim_bridge.envs.robosuite_tasks:StackEnv",
+    max_episode_steps=400,
+)

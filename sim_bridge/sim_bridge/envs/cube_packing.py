@@ -247,6 +247,10 @@ class CubePackingEnv(gym.Env):
             parts.append([np.sin(yaw), np.cos(yaw)])
         return np.concatenate(parts).astype(np.float32)
 
+    def hold_action(self) -> np.ndarray:
+        """The command that keeps the gripper where it is, open."""
+        return np.array([*self.data.xpos[self._gripper_body], 0.0], dtype=np.float32)
+
     def observe(self):
         """The observation and info of the current state, e.g. right after a perturbation."""
         return self._observation(), self._info(self.predicates())

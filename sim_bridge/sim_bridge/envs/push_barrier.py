@@ -141,6 +141,10 @@ class PushBarrierEnv(gym.Env):
         info = self._info(coverage)
         return self._observation(), self.reward(coverage), info["success"], False, info
 
+    def hold_action(self) -> np.ndarray:
+        """The command that keeps the agent where it is."""
+        return np.array(self.world.agent_position, dtype=np.float32)
+
     def observe(self):
         """The observation and info of the current state, e.g. right after a perturbation."""
         return self._observation(), self._info(self.coverages())

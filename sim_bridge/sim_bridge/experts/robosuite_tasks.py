@@ -1,0 +1,285 @@
+"""Scripted OSC_POSE expert for the robosuite tasks: for each object, turn the fingers across
+its short side above it, descend, close, check the grasp (back up and retry on a miss), lift,
+carry to the goal, lower, open, rise.
+
+The commanded pose moves along straight segments under a speed and acceleration limit and the
+yaw under a rate limit, so demonstrations have no jumps a learned policy would have to imitate.
+"""
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim_bridge.envs.robosuite_tasks import YAW_LIMIT
+from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
+
+PREDICATE_KEY = "observation.oracle_predicates"
+
+
+@dataclass
+class RobosuiteExpertConfig:
+    max_speed: float = 0.3  # m/s of the commanded end-effector position
+    max_accel: float = 2.0  # m/s^2
+    yaw_rate: float = 2.0  # rad/s of the commanded yaw
+    travel_clearance: float = 0.22  # m above the support: the empty hand clears every object
+    carry_clearance: float = 0.2  # m between a carried object's bottom and the support
+    place_clearance: float = 0.015  # m above the goal surface where an object is let go
+    grasp_below_top: float = 0.03  # m: tall objects are grasped this far below their top
+    min_grasp_height: float = 0.02  # m: the pads stay this far above the support
+    command_rate: float = 0.25  # gripper command change per control step
+    settle_steps: int = 4  # steps held after the gripper command reaches its target
+    position_tolerance: float = 0.006  # m between the hand and a waypoint to end a move
+    yaw_tolerance: float = 0.05  # rad between the hand's yaw and its target before descending
+    move_timeout_steps: int = 20  # steps a move may wait for the hand after the command arrives
+    finger_still: float = 2e-4  # m per step: the fingers have stopped closing
+    finger_timeout_steps: int = 20  # steps to wait at most for the fingers to stop
+    max_attempts: int = 3  # grasp retries per object
+    order: str = "tallest_first"  # "tallest_first" or "random": the order objects are handled in
+
+    def __post_init__(self):
+        for key in ("max_speed", "max_accel", "yaw_rate", "command_rate", "position_tolerance",
+                    "yaw_tolerance", "max_attempts", "travel_clearance", "carry_clearance"):
+            if getattr(self, key) <= 0:
+                raise ValueError(f"{key} must be positive, got {getattr(self, key)}")
+        if self.settle_steps < 0 or self.move_timeout_steps < 0:
+            raise ValueError("settle_steps and move_timeout_steps must be >= 0")
+        if self.order not in ("tallest_first", "random"):
+            raise ValueError(f"order must be 'tallest_first' or 'random', got {self.order!r}")
+
+
+def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -> float:
+    """The hand yaw that closes the fingers across the object's short horizontal side, of the
+    two equivalent ones (a grasp repeats every pi) the one nearest `current_yaw`; a round or
+    square footprint keeps `current_yaw`."""
+    hx, hy = half_extents[:2]
+    if abs(hx - hy) < 0.002:
+        return float(current_yaw)
+    short = object_yaw if hx < hy else object_yaw + np.pi / 2
+    # The fingers close along the hand's x axis, (-sin yaw, cos yaw) in the world.
+    yaw = np.arctan2(-np.cos(short), np.sin(short))
+    candidates = [yaw + k * np.pi for k in (-2, -1, 0, 1, 2)]
+    candidates = [c for c in candidates if abs(c) <= YAW_LIMIT - 0.1]
+    return float(min(candidates, key=lambda c: abs(c - current_yaw)))
+
+
+class RobosuiteExpert:
+    """Handles the env's objects one after another; `skill` names the one being handled
+    (`pick_place_<object>` for PickPlace, `stack` for Stack)."""
+
+    def __init__(self, *, config: RobosuiteExpertConfig | None = None, seed: int | None = None):
+        self.config = config or RobosuiteExpertConfig()
+        self.rng = np.random.default_rng(seed)
+        self.skill: str | None = None
+        self.done = True
+        self._script: Iterator[np.ndarray] | None = None
+
+    def reset(self, env, order: list[str] | None = None) -> None:
+        """Plan to handle `order` (default: every object not yet in place) in `env`."""
+        self.env = env.unwrapped
+        pending = self.env.pending_objects()
+        if order is None:
+            order = list(pending)
+            if self.config.order == "random":
+                order = [order[i] for i in self.rng.permutation(len(order))]
+            else:
+                order.sort(key=lambda o: -self._top(o))
+        unknown = [o for o in order if o not in pending]
+        if unknown:
+            raise ValueError(f"objects not to be handled in order: {unknown}; pending: {pending}")
+        self.order = list(order)
+        hold = self.env.hold_action().astype(np.float64)
+        self._target, self._yaw, self._command = hold[:3], float(hold[3]), 0.0
+        self._speed = 0.0
+        self.skill = self.env.skill_of(self.order[0]) if self.order else None
+        self.done = not self.order
+        self._script = self._run()
+
+    def act(self, obs) -> np.ndarray:
+        if self._script is None:
+            raise RuntimeError("call reset(env) before act(obs)")
+        if not self.done:
+            try:
+                return next(self._script)
+            except StopIteration:
+                self.done = True
+                self.skill = None
+        return self._action()
+
+    # ---- geometry ------------------------------------------------------------------------
+
+    def _top(self, name: str) -> float:
+        return float(self.env.object_position(name)[2] + self.env.object_half_extents(name)[2])
+
+    def _bottom(self, name: str) -> float:
+        return float(self.env.object_position(name)[2] - self.env.object_half_extents(name)[2])
+
+    def _grasp_height(self, name: str) -> float:
+        """End-effector z of the grasp: the object's centre, or near the top of a tall one."""
+        cfg = self.config
+        center = self.env.object_position(name)[2]
+        return float(max(center, self._top(name) - cfg.grasp_below_top,
+                         self._bottom(name) + cfg.min_grasp_height))
+
+    def _action(self) -> np.ndarray:
+        return np.array([*self._target, self._yaw, self._command], dtype=np.float32)
+
+    # ---- the script ----------------------------------------------------------------------
+
+    def _run(self) -> Iterator[np.ndarray]:
+        cfg, env = self.config, self.env
+        travel_z = env.surface_z + cfg.travel_clearance
+        for name in self.order:
+            self.skill = env.skill_of(name)
+            for _ in range(cfg.max_attempts):
+                yield from self._pick(name, travel_z)
+                if not env.grasped(name):
+                    yield from self._ramp_command(0.0)
+                    yield from self._move(lambda: self._with_z(self._target, travel_z))
+                    continue
+                yield from self._place(name, travel_z)
+                if env.placed(name):
+                    break
+            yield from self._move(lambda: self._with_z(self._target, travel_z))
+
+    def _pick(self, name: str, travel_z: float) -> Iterator[np.ndarray]:
+        cfg, env = self.config, self.env
+        yield from self._ramp_command(0.0)
+        yield from self._move(lambda: self._with_z(self._target, travel_z))
+        yaw = grasp_yaw(env.object_half_extents(name), env.object_footprint_yaw(name), self._yaw)
+        yield from self._move(lambda: self._with_z(env.object_position(name), travel_z), yaw=yaw)
+        grasp_z = self._grasp_height(name)
+        yield from self._move(lambda: self._with_z(env.object_position(name), grasp_z), yaw=yaw)
+        yield from self._ramp_command(1.0)
+        yield from self._wait_fingers()
+        hang = env.eef_position()[2] - self._bottom(name)
+        carry_z = env.surface_z + cfg.carry_clearance + hang
+        self._carry = (hang, carry_z)
+        lift_xy = env.eef_position()[:2].copy()
+        yield from self._move(lambda: np.array([*lift_xy, carry_z]),
+                              until=lambda: not env.grasped(name))
+
+    def _place(self, name: str, travel_z: float) -> Iterator[np.ndarray]:
+        cfg, env = self.config, self.env
+        hang, carry_z = self._carry
+        # Aim the object, not the hand, at the goal: the grasp may sit a little off centre.
+        offset = env.object_position(name)[:2] - env.eef_position()[:2]
+        goal = env.place_goal(name)
+        goal_xy = goal[:2] - offset
+        yield from self._move(lambda: np.array([*goal_xy, carry_z]),
+                              until=lambda: not env.grasped(name))
+        if not env.grasped(name):
+            return
+        yield from self._move(lambda: np.array([*goal_xy, goal[2] + cfg.place_clearance + hang]))
+        yield from self._ramp_command(0.0)
+        yield from self._move(lambda: np.array([*goal_xy, travel_z]))
+
+    def _with_z(self, point: np.ndarray, z: float) -> np.ndarray:
+        return np.array([point[0], point[1], z])
+
+    def _move(self, waypoint: Callable[[], np.ndarray], yaw: float | None = None,
+              until: Callable[[], bool] | None = None) -> Iterator[np.ndarray]:
+        """Drive the commanded position to `waypoint()` (re-read each step) with a speed profile
+        and the yaw to `yaw`, until the hand is there, or until `until()` turns true."""
+        cfg, env = self.config, self.env
+        dt = 1.0 / env.control_hz
+        yaw = self._yaw if yaw is None else yaw
+        self._speed = 0.0
+        waited = 0
+        while until is None or not until():
+            goal = waypoint()
+            delta = goal - self._target
+            dist = float(np.linalg.norm(delta))
+            turn = yaw - self._yaw
+            if dist < 1e-4 and abs(turn) < 1e-9:
+                there = np.linalg.norm(env.eef_position() - goal) < cfg.position_tolerance
+                turned = abs(env.eef_yaw() - yaw) < cfg.yaw_tolerance
+                if (there and turned) or waited >= cfg.move_timeout_steps:
+                    return
+                waited += 1
+            if dist >= 1e-6:
+                # Accelerate up to max_speed, and brake so as to arrive with zero speed.
+                speed = min(cfg.max_speed, self._speed + cfg.max_accel * dt,
+                            np.sqrt(2 * cfg.max_accel * dist))
+                step = min(speed * dt, dist)
+                self._target = self._target + delta * (step / dist)
+                self._speed = step / dt
+            self._yaw += float(np.clip(turn, -cfg.yaw_rate * dt, cfg.yaw_rate * dt))
+            yield self._action()
+
+    def _wait_fingers(self) -> Iterator[np.ndarray]:
+        """Holds still until the fingers stop moving (they close slower than the command)."""
+        cfg, env = self.config, self.env
+        previous = env.finger_opening()
+        for _ in range(cfg.finger_timeout_steps):
+            yield self._action()
+            opening = env.finger_opening()
+            if abs(opening - previous) < cfg.finger_still:
+                return
+            previous = opening
+
+    def _ramp_command(self, value: float) -> Iterator[np.ndarray]:
+        cfg = self.config
+        if self._command == value:
+            return
+        while self._command != value:
+            change = value - self._command
+            if abs(change) <= cfg.command_rate:
+                self._command = value
+            else:
+                self._command += float(np.sign(change)) * cfg.command_rate
+            yield self._action()
+        for _ in range(cfg.settle_steps):
+            yield self._action()
+
+
+def demonstration(env, expert: RobosuiteExpert, *, seed: int,
+                  options: dict | None = None) -> dict[str, np.ndarray] | None:
+    """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
+    action from it), or None when it does not finish the task within the time limit."""
+    obs, info = env.reset(seed=seed, options=options)
+    expert.reset(env)
+    columns: dict[str, list] = {"observation.state": [], "action": [], PREDICATE_KEY: []}
+    pixels = isinstance(obs, dict)
+    if pixels:
+        columns[CAMERA_KEY] = []
+    while True:
+        action = expert.act(obs)
+        if expert.done:
+            break
+        columns["observation.state"].append(obs["state"] if pixels else obs)
+        columns["action"].append(action)
+        columns[PREDICATE_KEY].append(info["predicates"])
+        if pixels:
+            columns[CAMERA_KEY].append(obs["pixels"])
+        obs, _, _, truncated, info = env.step(action)
+        if truncated:
+            return None
+    if not info["success"] or not columns["action"]:
+        return None
+    return {key: np.stack(values) for key, values in columns.items()}
+
+
+def _record(env_id: str, name: str, task: str):
+    def record(out, episodes: int, seed: int, camera: bool, *, expert: dict | None = None,
+               env_kwargs: dict | None = None) -> Path:
+        policy = RobosuiteExpert(seed=seed, config=RobosuiteExpertConfig(**(expert or {})))
+        return write_demos(
+            out, env_id=env_id, name=name, task=task, episodes=episodes, seed=seed,
+            camera=camera, features=lambda u: demo_features(u, PREDICATE_KEY, camera),
+            episode=lambda env, s: demonstration(env, policy, seed=s), env_kwargs=env_kwargs,
+        )
+
+    record.__doc__ = (
+        f"Write `episodes` successful {task!r} demonstrations of {env_id} as a LeRobot v3 "
+        "dataset at `out` (attempt k: seed `seed + k`; failures skipped). `expert` holds "
+        "RobosuiteExpertConfig fields; `env_kwargs` go to gym.make."
+    )
+    return record
+
+
+record_robosuite_pick_place = _record("PACTS/RobosuitePickPlace-v0", "robosuite_pick_place",
+                                      "put each object into its bin")
+record_robosuite_stack = _record("PACTS/RobosuiteStack-v0", "robosuite_stack",
+                                 "stack cube a on cube b")

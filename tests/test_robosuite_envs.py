@@ -1,0 +1,209 @@
+"""The robosuite bridge envs (Panda on OSC_POSE): quiet import, replayable seeds, the oracles on
+constructed states, the perturbations, the scripted experts and the recorder."""
+
+import os
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from pacts_core.cli import main as pacts
+from pacts_core.data.lerobot import LeRobotDataset
+from sim_bridge.bridge import SimBridge
+from sim_bridge.experts.robosuite_tasks import RobosuiteExpert, demonstration, grasp_yaw
+
+
+@pytest.fixture(scope="module")
+def stack():
+    env = gym.make("PACTS/RobosuiteStack-v0")
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def pick_place():
+    env = gym.make("PACTS/RobosuitePickPlace-v0")
+    yield env
+    env.close()
+
+
+def truth(env) -> dict[str, bool]:
+    u = env.unwrapped
+    return dict(zip(u.predicate_names, u.predicates().tolist(), strict=True))
+
+
+def test_import_and_make_print_nothing_of_robosuite():
+    code = ("import gymnasium as gym, sim_bridge; e = gym.make('PACTS/RobosuiteStack-v0'); "
+            "e.reset(seed=0); e.reset(seed=1); print('ok')")
+    out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True,
+                         timeout=300, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == "ok\n"
+    assert "robosuite" not in out.stderr.lower(), out.stderr
+
+
+def test_a_seed_replays_the_start_and_the_rollout(stack):
+    actions = np.array([[0.0, 0.05, 0.95, 0.3, 0.0]] * 10 + [[0.05, 0.0, 0.9, -0.2, 1.0]] * 10,
+                       dtype=np.float32)
+
+    def rollout(seed):
+        obs, _ = stack.reset(seed=seed)
+        states = [obs]
+        for action in actions:
+            states.append(stack.step(action)[0])
+        return np.array(states)
+
+    first, again, other = rollout(7), rollout(7), rollout(8)
+    np.testing.assert_array_equal(first, again)
+    u = stack.unwrapped
+    cube_a = slice(u.state_names.index("cube_a_x"), u.state_names.index("cube_a_z") + 1)
+    assert np.abs(first[0, cube_a] - other[0, cube_a]).max() > 1e-3  # seeds place the cubes
+    # The arm follows the commanded pose: 0.5 s after a 7 cm step it is within 2 cm.
+    assert np.linalg.norm(first[-1, :3] - actions[-1, :3]) < 0.02
+    assert abs(first[-1, 3] - actions[-1, 3]) < 0.1  # 0.5 s after a 0.5 rad yaw step
+
+
+def test_wrong_actions_are_refused_with_their_problem(stack):
+    stack.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN"):
+        stack.step(np.array([0.0, 0.0, np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="shape"):
+        stack.step(np.zeros(7))
+
+
+def test_stack_oracle_on_constructed_states(stack):
+    u = stack.unwrapped
+    stack.reset(seed=1)
+    assert truth(stack) == {"(grasped cube_a)": False, "(grasped cube_b)": False,
+                            "(on cube_a cube_b)": False, "(gripper_empty)": True}
+    b = u.object_position("cube_b")
+    top = b[2] + u.object_half_extents("cube_b")[2] + u.object_half_extents("cube_a")[2]
+    u._set_object_pose("cube_a", [b[0], b[1], top + 0.002], 0.3)
+    hold = u.hold_action()
+    for _ in range(10):
+        stack.step(hold)
+    assert truth(stack)["(on cube_a cube_b)"]
+    u._set_object_pose("cube_a", [b[0] + 0.12, b[1], top], 0.0)  # beside B, falling
+    for _ in range(10):
+        stack.step(hold)
+    assert not truth(stack)["(on cube_a cube_b)"]
+
+
+def test_stack_expert_grasps_stacks_and_drop_and_knock_undo_it(stack):
+    u = stack.unwrapped
+    expert = RobosuiteExpert(seed=0)
+    obs, _ = stack.reset(seed=2)
+    expert.reset(stack)
+    seen_grasp = False
+    while not expert.done:
+        obs, _, _, _, info = stack.step(expert.act(obs))
+        state = truth(stack)
+        seen_grasp |= state["(grasped cube_a)"]
+        if state["(grasped cube_a)"]:
+            assert not state["(gripper_empty)"]
+            if u.object_position("cube_a")[2] > 0.9:  # carried high: drop it
+                ok, message = u.perturb("drop")
+                assert ok, message
+                break
+    assert seen_grasp
+    for _ in range(15):
+        stack.step(u.hold_action())
+    assert truth(stack)["(gripper_empty)"] and not truth(stack)["(grasped cube_a)"]
+    assert u.perturb("drop") == (False, "the gripper holds nothing to drop")
+    ok, message = u.perturb("knock cube_a")
+    assert not ok and "nothing to knock" in message  # lying on the table: not in place
+    assert not u.perturb("knock cube_c")[0]
+    assert "unknown perturbation" in u.perturb("push everything")[1]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_stack_expert_stacks(stack, seed):
+    frames = demonstration(stack, RobosuiteExpert(seed=seed), seed=seed)
+    assert frames is not None, f"the Stack expert failed on seed {seed}"
+    assert truth(stack)["(on cube_a cube_b)"]
+    assert 60 < len(frames["action"]) < 300
+
+
+def test_pick_place_start_options_and_knock(pick_place):
+    u = pick_place.unwrapped
+    pick_place.reset(seed=3, options={"in_bin": ["milk", "can"]})
+    for _ in range(5):
+        pick_place.step(u.hold_action())
+    state = truth(pick_place)
+    assert [state[f"(in_bin {o})"] for o in u.objects] == [True, False, False, True]
+    assert state["(gripper_empty)"] and not any(state[f"(grasped {o})"] for o in u.objects)
+    ok, message = u.perturb("knock milk")
+    assert ok, message
+    for _ in range(5):
+        pick_place.step(u.hold_action())
+    assert not truth(pick_place)["(in_bin milk)"] and truth(pick_place)["(in_bin can)"]
+    assert not u.perturb("knock bread")[0]  # still in the start bin
+    with pytest.raises(ValueError, match="unknown objects"):
+        pick_place.reset(seed=3, options={"in_bin": ["toast"]})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        pick_place.reset(seed=3, options={"packed": ["milk"]})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_pick_place_expert_puts_the_last_object_away(pick_place, seed):
+    """Each seed leaves one object (a different one) for the expert: 3 starts in ~15 s."""
+    u = pick_place.unwrapped
+    left = u.objects[seed + 1]
+    placed = [o for o in u.objects if o != left]
+    expert = RobosuiteExpert(seed=seed)
+    obs, _ = pick_place.reset(seed=seed, options={"in_bin": placed})
+    expert.reset(pick_place)
+    assert expert.order == [left] and expert.skill == f"pick_place_{left}"
+    steps = 0
+    while not expert.done and steps < 600:
+        obs, *_ = pick_place.step(expert.act(obs))
+        steps += 1
+    assert all(truth(pick_place)[f"(in_bin {o})"] for o in u.objects), truth(pick_place)
+
+
+def test_grasp_yaw_closes_across_the_short_side():
+    # A box long along world y: the fingers must close along x, i.e. yaw +-pi/2.
+    yaw = grasp_yaw(np.array([0.015, 0.05, 0.07]), 0.0, current_yaw=1.0)
+    assert abs(abs(yaw) - np.pi / 2) < 1e-6 and yaw > 0  # the one nearer the current yaw
+    finger_axis = np.array([-np.sin(yaw), np.cos(yaw)])
+    assert abs(finger_axis @ [1.0, 0.0]) > 0.999
+    assert grasp_yaw(np.array([0.025, 0.025, 0.04]), 0.7, current_yaw=0.2) == 0.2  # round
+
+
+def test_the_bridge_holds_and_runs_chunks_on_robosuite():
+    bridge = SimBridge("robosuite_stack", seed=4)
+    try:
+        start = bridge.state.copy()
+        for _ in range(5):
+            bridge.tick()
+        assert np.linalg.norm(bridge.state[:3] - start[:3]) < 0.01  # held in place
+        with pytest.raises(ValueError, match=r"\(horizon, 5\)"):
+            bridge.apply_chunk(np.zeros((8, 4), np.float32), 4)
+        chunk = np.tile([*start[:2], start[2] - 0.05, 0.0, 0.0], (8, 1)).astype(np.float32)
+        bridge.apply_chunk(chunk, 8)
+        for _ in range(16):
+            bridge.tick()
+        assert abs(bridge.state[2] - (start[2] - 0.05)) < 0.01
+        assert bridge.home()[0]
+    finally:
+        bridge.close()
+
+
+def test_record_demos_writes_a_stack_dataset(tmp_path):
+    root = tmp_path / "stack_demos"
+    assert pacts(["record-demos", "--env", "robosuite_stack", "--out", str(root),
+                  "--episodes", "2", "--seed", "5"]) == 0
+    ds = LeRobotDataset(root)
+    env = gym.make("PACTS/RobosuiteStack-v0")
+    u = env.unwrapped
+    assert ds.num_episodes == 2 and ds.fps == 20
+    assert ds.features["observation.state"]["names"] == u.state_names
+    assert ds.features["action"]["names"] == u.action_names
+    assert ds.features["observation.oracle_predicates"]["names"] == u.predicate_names
+    episode = ds.episode(0)
+    obs, _ = env.reset(seed=5)
+    np.testing.assert_allclose(episode["observation.state"][0], obs, atol=1e-6)
+    last = episode["observation.oracle_predicates"][-1]
+    assert last[u.predicate_names.index("(grasped cube_a)")] == 0.0
+    env.close()
