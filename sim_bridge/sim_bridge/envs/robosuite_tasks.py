@@ -342,7 +342,8 @@ class PickPlaceEnv(RobosuiteTaskEnv):
 
     def predicates(self) -> np.ndarray:
         grasped = [self.grasped(o) for o in self.objects]
-        in_bin = [self.in_bin_region(o) and not g for o, g in zip(self.objects, grasped, strict=True)]
+        in_bin = [self.in_bin_region(o) and not g
+                  for o, g in zip(self.objects, grasped, strict=True)]
         return np.array(grasped + in_bin + [not any(grasped)], dtype=bool)
 
     def _place_start(self, options: dict) -> None:
