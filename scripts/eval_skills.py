@@ -2,10 +2,14 @@
 
     .venv/bin/python -P scripts/eval_skills.py --env cube_packing models/cube_packing --json o.json
     .venv/bin/python -P scripts/eval_skills.py --env push_barrier models/push_barrier
+    .venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place \
+        models/robosuite_pick_place
 
 Cube packing, pack_<c>: c is not packed, the gripper is empty at its start pose, and a seeded
 random subset of the other cubes is already packed. PushBarrier: open_barrier from a fresh
 scene; align_<b> with the barrier open and the other block, at random, already aligned.
+robosuite PickPlace, pick_place_<o>: o in the start bin, the arm at home, each other object in
+its own bin with probability 1/2.
 
 With --chains N (cube packing), the skills instead run one after another from a fresh scene,
 all four cubes in a seeded random order, each ending on its own beliefs, the arm going home
@@ -36,6 +40,7 @@ from tqdm import tqdm
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
 COLORS = ("red", "green", "blue", "yellow")
+PICK_PLACE_OBJECTS = ("milk", "bread", "cereal", "can")
 
 
 def cube_skills():
@@ -61,9 +66,23 @@ def push_skills(start: str = "scene"):
     return skills
 
 
+def pick_place_skills():
+    """pick_place_<object>: the object in the start bin, each other one in its own bin with
+    probability 1/2."""
+    def starts(name):
+        def options(seed: int) -> dict:
+            rng = np.random.default_rng(seed)
+            return {"in_bin": [o for o in PICK_PLACE_OBJECTS if o != name and rng.random() < 0.5]}
+        return options
+
+    return {f"pick_place_{o}": ({f"(in_bin {o})": True, "(gripper_empty)": True,
+                                 f"(grasped {o})": False}, starts(o)) for o in PICK_PLACE_OBJECTS}
+
+
 ENVS = {
     "cube_packing": ("PACTS/CubePacking-v0", cube_skills, 200),
     "push_barrier": ("PACTS/PushBarrier-v0", push_skills, 800),
+    "robosuite_pick_place": ("PACTS/RobosuitePickPlace-v0", pick_place_skills, 400),
 }
 
 

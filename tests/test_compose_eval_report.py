@@ -26,3 +26,13 @@ def test_the_report_counts_success_and_the_perturbations_that_landed():
     assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 20.0 | 0 | 0 |" in text
     assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 20.0 | 2 | 1 |" in text
     assert "| `(packed blue)` | no | FAILED: no plan | 0 | 10.0 |" in text
+
+
+def test_robosuite_goals_ask_for_objects_in_their_bins():
+    goals = all_goals("robosuite_pick_place")
+    assert len(goals) == 15 and ("milk", "bread", "cereal", "can") in goals
+    assert goal_text(("milk", "can"), "robosuite_pick_place") == "(and (in_bin milk) (in_bin can))"
+    text = report([row("(in_bin milk)", True, True, ["knock milk"], True, 1)], seeds=1,
+                  wall_s=60.0, env="robosuite_pick_place")
+    assert "robosuite PickPlace" in text and "`knock o`" in text
+    assert "| with perturbation | 1 | 100.0% | 1.00 |" in text

@@ -1,9 +1,10 @@
 """`pacts compose-eval`: zero-shot composition over the ROS graph, with and without perturbations.
 
-Every non-empty subset of the four cubes is a goal (no demonstration packs a subset alone);
-each runs through /planner/set_goal on one running stack, the simulator and the planner's
-symbolic state reset between goals. With perturbations, the first goal cube taken as packed
-is unpacked again (with a single-cube goal the planner usually ends first; the report counts
+Every non-empty subset of the env's four objects is a goal (no demonstration handles a subset
+alone: cubes packed, robosuite objects in their bins); each runs through /planner/set_goal on
+one running stack, the simulator and the planner's symbolic state reset between goals. With
+perturbations, the first goal object taken as done is undone again (`unpack <cube>`,
+`knock <object>`; with a single-object goal the planner usually ends first; the report counts
 the perturbations that landed).
 """
 
@@ -17,45 +18,54 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-COLORS = ("red", "green", "blue", "yellow")
+# env -> its objects, the atom a goal asks for of each, and the perturbation that undoes it
+TASKS = {
+    "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
+                         undo="unpack {}", title="cube packing"),
+    "robosuite_pick_place": dict(objects=("milk", "bread", "cereal", "can"), atom="(in_bin {})",
+                                 undo="knock {}", title="robosuite PickPlace, Panda arm"),
+}
 
 
-def all_goals() -> list[tuple[str, ...]]:
-    return [c for n in range(1, 5) for c in itertools.combinations(COLORS, n)]
+def all_goals(env: str = "cube_packing") -> list[tuple[str, ...]]:
+    objects = TASKS[env]["objects"]
+    return [c for n in range(1, len(objects) + 1) for c in itertools.combinations(objects, n)]
 
 
-def goal_text(colors: tuple[str, ...]) -> str:
-    atoms = " ".join(f"(packed {c})" for c in colors)
-    return atoms if len(colors) == 1 else f"(and {atoms})"
+def goal_text(objects: tuple[str, ...], env: str = "cube_packing") -> str:
+    atoms = " ".join(TASKS[env]["atom"].format(o) for o in objects)
+    return atoms if len(objects) == 1 else f"(and {atoms})"
 
 
-def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) -> dict:
+def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
+             env: str = "cube_packing") -> dict:
     from pacts_ros.demo import SETTLE_S
     from pacts_ros.graph_client import Trigger
 
     client.reset_sim()
     client.call(client.reset_state_client, Trigger.Request())
     time.sleep(0.3)  # one oracle reading of the fresh scene
-    run = client.set_goal(goal_text(colors))
+    atom, undo = TASKS[env]["atom"], TASKS[env]["undo"]
+    run = client.set_goal(goal_text(colors, env))
     perturbed_atom, pending = None, perturb
     deadline = time.monotonic() + timeout
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
         if pending:
-            # The perturbation undoes progress: a goal cube as soon as both the simulator
-            # and the planner take it as packed.
-            packed = [c for c in colors if client.oracle.get(f"(packed {c})")
-                      and client.symbolic.get(f"(packed {c})")]
-            if packed:
-                target = rng.choice(packed)
-                perturbed_atom, pending = f"(packed {target})", False
-                client.perturb(f"unpack {target}")
+            # The perturbation undoes progress: a goal object as soon as both the simulator
+            # and the planner take it as done.
+            done = [c for c in colors if client.oracle.get(atom.format(c))
+                    and client.symbolic.get(atom.format(c))]
+            if done:
+                target = rng.choice(done)
+                perturbed_atom, pending = atom.format(target), False
+                client.perturb(undo.format(target))
         time.sleep(0.05)
     client.go_home()
     time.sleep(SETTLE_S)
     summary = run.summary()
     end = run.ended_at or time.monotonic()
     summary["skill_rate_hz"] = round(client.skill_rate_hz(run.first_action_at or end, end), 1)
-    summary["goal_holds_in_oracle"] = all(client.oracle.get(f"(packed {c})") for c in colors)
+    summary["goal_holds_in_oracle"] = all(client.oracle.get(atom.format(c)) for c in colors)
     summary["success"] = run.succeeded and summary["goal_holds_in_oracle"]
     summary["cubes"] = len(colors)
     summary["perturbed"] = perturb
@@ -68,14 +78,17 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float) 
     return summary
 
 
-def report(rows: list[dict], seeds: int, wall_s: float) -> str:
+def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing") -> str:
+    task = TASKS[env]
     lines = [
-        "# Zero-shot composition over the ROS graph (cube packing)",
+        f"# Zero-shot composition over the ROS graph ({task['title']})",
         "",
-        f"All 15 non-empty cube subsets x {seeds} seed(s), each goal sent to "
-        "/planner/set_goal of one running stack (sim_bridge_node, four skill nodes, "
-        f"planner_node); {len(rows)} goals in {wall_s / 60:.1f} min. Success = the planner "
-        "reports SUCCEEDED and the simulator's oracle agrees that every goal cube is packed.",
+        f"All {len(all_goals(env))} non-empty subsets of {', '.join(task['objects'])} x "
+        f"{seeds} seed(s), each goal sent to /planner/set_goal of one running stack "
+        f"(sim_bridge_node, four skill nodes, planner_node); {len(rows)} goals in "
+        f"{wall_s / 60:.1f} min. Success = the planner reports SUCCEEDED and the simulator's "
+        f"oracle agrees that every goal atom {task['atom'].format('o')} holds; the perturbation "
+        f"is `{task['undo'].format('o')}`.",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "
@@ -115,7 +128,7 @@ def run_compose_eval(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    scenario = SCENARIOS["cube_packing"]
+    scenario = SCENARIOS[args.env]
     stack = start_stack(
         scenario["launch"], ["camera:=false", "container:=true", *args.launch_args],
         out / "launch.log"
@@ -127,18 +140,18 @@ def run_compose_eval(args: argparse.Namespace) -> int:
     start = time.monotonic()
     try:
         client.wait_until_ready(timeout=240.0)
-        goals = all_goals()[: args.limit] if args.limit else all_goals()
+        goals = all_goals(args.env)[: args.limit] if args.limit else all_goals(args.env)
         conditions = [False, True] if args.perturb == "both" else [args.perturb == "yes"]
         jobs = [(g, p, s) for s in range(args.seeds) for p in conditions for g in goals]
         rng = random.Random(args.seed)
         for colors, perturb, _ in tqdm(jobs, desc="compose-eval"):
-            rows.append(run_goal(client, colors, perturb, rng, args.timeout))
+            rows.append(run_goal(client, colors, perturb, rng, args.timeout, args.env))
             (out / "results.json").write_text(json.dumps(rows, indent=2))
     finally:
         client.close()
         rclpy.try_shutdown()
         exit_code = stop_stack(stack)
-    text = report(rows, args.seeds, time.monotonic() - start)
+    text = report(rows, args.seeds, time.monotonic() - start, args.env)
     text += f"\nStack shut down with exit code {exit_code}.\n"
     (out / "report.md").write_text(text)
     print(text)
@@ -149,12 +162,14 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("compose-eval", help="composition success over the ROS graph")
     parser.add_argument("--out", default="outputs/compose_eval",
                         help="folder for report.md, report.json and the stack's logs")
+    parser.add_argument("--env", choices=sorted(TASKS), default="cube_packing",
+                        help="the stack to compose (its launch file and objects)")
     parser.add_argument("--seeds", type=int, default=1, help="repetitions of the 15 goals")
     parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
     parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both",
-                        help="unpack the first goal cube taken as packed: never, always, or both")
+                        help="undo the first goal object taken as done: never, always, or both")
     parser.add_argument("--timeout", type=float, default=90.0, help="seconds per goal")
     parser.add_argument("--limit", type=int, default=0, help="only the first N goals (smoke runs)")
     parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE",
-                        help="arguments of cube_packing.launch.yaml")
+                        help="arguments of the env's launch file")
     parser.set_defaults(func=run_compose_eval)

@@ -40,6 +40,15 @@ SCENARIOS = {
         perturb_delay_s=3.0,
         perturbed_atom="(barrier_open)",
     ),
+    "robosuite_pick_place": dict(
+        launch="launch/robosuite_pick_place.launch.yaml",
+        skills=["pick_place_milk", "pick_place_bread", "pick_place_cereal", "pick_place_can"],
+        goal="(and (in_bin bread) (in_bin can))",
+        perturb="knock bread",
+        perturb_when="(in_bin bread)",
+        perturb_delay_s=0.0,
+        perturbed_atom="(in_bin bread)",
+    ),
 }
 SETTLE_S = 2.0  # the way home (30 steps at 20 Hz) and the cubes coming to rest
 BAG_TOPICS = [

@@ -22,6 +22,7 @@ MAX_TARGET_STEP = 0.08  # m: a target further from the hand is pulled in (no tor
 # Panda grasp straightens its elbow into a singularity the OSC does not leave.
 BIN1_POS = (0.0, -0.25, 0.8)
 BIN2_POS = (0.0, 0.28, 0.8)
+PLACE_REACH = 0.65  # m from the robot's base: the furthest the expert puts an object down
 DROP_STEPS = 10  # control steps the gripper is held open by a `drop` perturbation
 
 
@@ -328,14 +329,16 @@ class PickPlaceEnv(RobosuiteTaskEnv):
         return bool(self.predicates()[len(self.objects) + self.objects.index(name)])
 
     def place_goal(self, name: str) -> np.ndarray:
-        """Where the object's bottom should come to rest: the point of its bin nearest the
-        robot's base, a margin inside the walls (the far bins' centres lie at the arm's reach)."""
+        """Where the object's bottom should come to rest: its bin's centre, or where that lies
+        beyond PLACE_REACH of the robot's base, the point toward the base at that reach, a
+        margin inside the bin's walls (a top-down Panda straightens its elbow further out)."""
         center = self.bin_center(name)
+        base = self.suite.sim.data.body_xpos[self.suite.sim.model.body_name2id("robot0_base")]
+        offset = center[:2] - base[:2]
+        xy = base[:2] + offset * min(1.0, PLACE_REACH / np.linalg.norm(offset))
         margin = self.object_half_extents(name)[:2].max() + 0.03
         half = np.array(self.suite.bin_size[:2]) / 4.0 - margin
-        base = self.suite.sim.data.body_xpos[self.suite.sim.model.body_name2id("robot0_base")]
-        xy = np.clip(base[:2], center[:2] - half, center[:2] + half)
-        return np.array([*xy, center[2]])
+        return np.array([*np.clip(xy, center[:2] - half, center[:2] + half), center[2]])
 
     def in_bin_region(self, name: str) -> bool:
         return not self.suite.not_in_bin(self.object_position(name), self.objects.index(name))

@@ -1,0 +1,18 @@
+# One robosuite PickPlace skill (PACTS, DDPM + UNet); dataset/output/skill are set per skill:
+#   pacts train --config configs/robosuite/pick_place_skill.yaml \
+#     --set dataset=skills/pick_place_milk output=runs/pick_place_milk skill=pick_place_milk
+# The cube-packing recipe (configs/cube_packing/pack_skill.yaml) on the Panda's 5-d action.
+approach: pacts
+policy:
+  horizon: 16
+  observation: {n_obs_steps: 2, state_hidden_dims: [256], state_feature_dim: 64}
+  backbone: {kind: unet, down_dims: [32, 64, 128], kernel_size: 5, n_groups: 8}
+  objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 16, sampler: ddim}
+train:
+  steps: 6000
+  batch_size: 128
+  lr: 1.0e-3
+  warmup_steps: 200
+  ema_decay: 0.995
+  checkpoint_every: 500
+  seed: 0

@@ -1,0 +1,86 @@
+# The composed robosuite PickPlace stack: a Panda arm (OSC_POSE) in robosuite, four learned
+# pick_place skills, the planner.
+#   ros2 launch pacts_ros robosuite_pick_place.launch.yaml   (or: pacts-ros launch pacts_ros ...)
+#   pacts-ros launch pacts_ros robosuite_pick_place.launch.yaml container:=true
+# container:=true runs the nodes as components of two component_container processes (see
+# cube_packing.launch.yaml).
+launch:
+- arg: {name: seed, default: "0"}
+- arg: {name: camera, default: "false"}
+- arg: {name: models, default: models/robosuite_pick_place}
+- arg: {name: state_source, default: beliefs}
+- arg: {name: container, default: "false"}
+# The expert moves one object in 6-12 s (120-240 control steps); 40 s leaves room for regrasps
+# and a loaded machine. After every step the arm goes home (2 s).
+- arg: {name: skill_timeout_s, default: "40.0"}
+- arg: {name: max_step_failures, default: "3"}
+- group:
+    unless: $(var container)
+    children:
+    - node: &sim_bridge
+        pkg: sim_bridge
+        exec: sim_bridge_node
+        name: sim_bridge
+        param:
+        - {name: env, value: robosuite_pick_place}
+        - {name: seed, value: $(var seed)}
+        - {name: camera, value: $(var camera)}
+    - node: &pick_place_milk
+        pkg: pacts_ros
+        exec: skill_node
+        name: pick_place_milk
+        param:
+        - {name: skill, value: pick_place_milk}
+        - {name: checkpoint, value: $(var models)/pick_place_milk}
+    - node: &pick_place_bread
+        pkg: pacts_ros
+        exec: skill_node
+        name: pick_place_bread
+        param:
+        - {name: skill, value: pick_place_bread}
+        - {name: checkpoint, value: $(var models)/pick_place_bread}
+    - node: &pick_place_cereal
+        pkg: pacts_ros
+        exec: skill_node
+        name: pick_place_cereal
+        param:
+        - {name: skill, value: pick_place_cereal}
+        - {name: checkpoint, value: $(var models)/pick_place_cereal}
+    - node: &pick_place_can
+        pkg: pacts_ros
+        exec: skill_node
+        name: pick_place_can
+        param:
+        - {name: skill, value: pick_place_can}
+        - {name: checkpoint, value: $(var models)/pick_place_can}
+    - node: &planner
+        pkg: pacts_ros
+        exec: planner_node
+        name: planner
+        param:
+        - {name: domain, value: pddl/robosuite_pick_place/domain.pddl}
+        - {name: problem, value: pddl/robosuite_pick_place/problem.pddl}
+        - {name: skills, value: config/robosuite_pick_place_skills.yaml}
+        - {name: state_source, value: $(var state_source)}
+        - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+        - {name: max_step_failures, value: $(var max_step_failures)}
+        - {name: home_service, value: /sim_bridge/home}
+        - {name: step_pause_s, value: 2.0}
+- node_container:
+    if: $(var container)
+    pkg: pacts_ros
+    exec: component_container
+    name: skill_container
+    composable_node:
+    - {<<: *pick_place_milk, plugin: SkillNode}
+    - {<<: *pick_place_bread, plugin: SkillNode}
+    - {<<: *pick_place_cereal, plugin: SkillNode}
+    - {<<: *pick_place_can, plugin: SkillNode}
+- node_container:
+    if: $(var container)
+    pkg: pacts_ros
+    exec: component_container
+    name: stack_container
+    composable_node:
+    - {<<: *sim_bridge, plugin: SimBridgeNode}
+    - {<<: *planner, plugin: PlannerNode}

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Reproduces the shipped robosuite PickPlace skills: demonstrations -> toolkit segmentation ->
+# one PACTS model per object -> float16 export into models/robosuite_pick_place/ -> evaluation.
+#   bash scripts/train_robosuite_skills.sh [work_dir] [steps] [episodes] [objects]
+# The demonstrations handle the four objects in random order (the expert's default is tallest
+# first, which never leaves a short object's skill a scene with tall ones still to move).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+W=${1:-runs/robosuite}
+STEPS=${2:-6000}
+EPISODES=${3:-120}
+OBJECTS=${4:-milk bread cereal can}
+export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
+P=.venv/bin/pacts
+[ -d "$W/pick_place_demos" ] || $P record-demos --env robosuite_pick_place \
+  --out "$W/pick_place_demos" --episodes "$EPISODES" --seed 50000 --expert-arg order=random
+[ -d "$W/pick_place_skills" ] || $P segment "$W/pick_place_demos" --pddl pddl/robosuite_pick_place \
+  --from-oracle --output-dir "$W/pick_place_skills" --min-hold 2
+for o in $OBJECTS; do
+  $P train --config configs/robosuite/pick_place_skill.yaml --set \
+    dataset="$W/pick_place_skills/pick_place_$o" output="$W/runs/pick_place_$o" \
+    skill="pick_place_$o" train.steps="$STEPS"
+  $P export "$W/runs/pick_place_$o/last" "models/robosuite_pick_place/pick_place_$o"
+done
+.venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \
+  --seeds 20 --json models/robosuite_pick_place/eval.json
