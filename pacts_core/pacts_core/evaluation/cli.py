@@ -94,13 +94,14 @@ def _base_rates(args: argparse.Namespace, info: dict):
 
     if info["approach"] == "action_only" and info["beliefs"] is None:
         return None
-    dataset = args.base_rates_from or (info["beliefs"] or info)["dataset"]
+    source = info["beliefs"] or info
+    dataset = args.base_rates_from or source["dataset"]
     if not dataset or not Path(dataset).is_dir():
         raise ValueError(
             f"no training dataset at {dataset!r} for the base-rate baseline; "
             "pass --base-rates-from DATASET"
         )
-    return dataset_base_rates(dataset, info["predicate_names"])
+    return dataset_base_rates(dataset, info["predicate_names"], source["predicate_key"])
 
 
 def _report(args: argparse.Namespace) -> int:

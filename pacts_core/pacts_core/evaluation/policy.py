@@ -53,6 +53,7 @@ def describe_checkpoint(path: str | Path) -> dict[str, Any]:
         "objective": policy["objective"]["kind"],
         "skill": config.get("skill", ""),
         "dataset": config.get("dataset", ""),
+        "predicate_key": config.get("predicate_key", "observation.predicates"),
         "train_steps": config.get("step"),
         "batch_size": train.get("batch_size"),
         "predicate_names": list(policy.get("predicate_names", [])),

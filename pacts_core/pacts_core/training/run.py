@@ -51,6 +51,7 @@ def trainer_from_source(
         "action_names": source.action_names,
         "fps": source.fps,
         "dataset": run.dataset,
+        "predicate_key": run.predicate_key,
         "representation": representation.to_dict(),
     }
     return Trainer(config, run.train, dataset, normalizers, metadata, run.output)
