@@ -10,7 +10,8 @@ from pacts_core.data.lerobot import LeRobotDataset
 from sim_bridge.envs.cube_packing_scene import START_XY
 
 # Importing sim_bridge registers the gymnasium ids.
-from sim_bridge.experts.cube_packing import CAMERA_KEY, TASK, record_cube_packing
+from sim_bridge.experts.cube_packing import TASK, record_cube_packing
+from sim_bridge.experts.demo_writer import CAMERA_KEY
 
 SEED = 11
 

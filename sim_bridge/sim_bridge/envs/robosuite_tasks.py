@@ -117,6 +117,8 @@ class RobosuiteTaskEnv(gym.Env):
         self._rest_z = {o: self._standing_height(o) for o in self.objects}
         self._place_start(dict(options or {}))
         self._raw = self.suite._get_observations(force_update=True)
+        # Where every demonstration starts, and where home_path() brings the arm back.
+        self.home_pose = np.array([*self.eef_position(), self.eef_yaw()])
         return self._observation(), self._info(self.predicates())
 
     def step(self, action):
@@ -239,8 +241,6 @@ class RobosuiteTaskEnv(gym.Env):
             move.append([x + (home[0] - x) * f, y + (home[1] - y) * f,
                          travel + (home[2] - travel) * f, yaw + (home[3] - yaw) * f, 0.0])
         return np.asarray(opening + lift + move, dtype=np.float32)
-
-    home_pose = np.array([-0.1, 0.0, 1.0, 0.0])  # eef x, y, z, yaw near robosuite's start pose
 
     # ---- perturbations -------------------------------------------------------------------
 

@@ -12,7 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from sim_bridge.envs import cube_packing_scene as scene
-from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
+from sim_bridge.experts.demo_writer import (
+    demo_features,
+    expert_episode,
+    ramp,
+    write_demos,
+)
 
 TASK = "pack all cubes"
 
@@ -257,12 +262,8 @@ class CubePackingExpert:
         cfg = self.config
         if self._command == value:
             return
-        while self._command != value:
-            change = value - self._command
-            if abs(change) <= cfg.command_rate:
-                self._command = value
-            else:
-                self._command += float(np.sign(change)) * cfg.command_rate
+        for command in ramp(self._command, value, cfg.command_rate):
+            self._command = command
             yield self._action()
         for _ in range(cfg.settle_steps):
             yield self._action()
@@ -295,28 +296,5 @@ def demonstration(env, expert: CubePackingExpert, *, seed: int) -> dict[str, np.
     """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
     action from it; the env executes `expert.executed(action)`), or None when it does not pack
     every cube within the time limit."""
-    obs, info = env.reset(seed=seed)
-    expert.reset(env)
-    columns: dict[str, list] = {
-        "observation.state": [],
-        "action": [],
-        "observation.oracle_predicates": [],
-    }
-    pixels = isinstance(obs, dict)
-    if pixels:
-        columns[CAMERA_KEY] = []
-    while True:
-        action = expert.act(obs)
-        if expert.done:
-            break
-        columns["observation.state"].append(obs["state"] if pixels else obs)
-        columns["action"].append(action)
-        columns["observation.oracle_predicates"].append(info["predicates"])
-        if pixels:
-            columns[CAMERA_KEY].append(obs["pixels"])
-        obs, _, _, truncated, info = env.step(expert.executed(action))
-        if truncated:
-            return None
-    if not info["success"]:
-        return None
-    return {key: np.stack(values) for key, values in columns.items()}
+    return expert_episode(env, expert, seed=seed, predicate_key="observation.oracle_predicates",
+                          executed=expert.executed)

@@ -13,6 +13,45 @@ CAMERA_KEY = "observation.images.camera"
 MAX_ATTEMPTS_PER_EPISODE = 2  # give up when this many attempts per wanted episode fail
 
 
+def ramp(start: float, goal: float, rate: float) -> list[float]:
+    """The values a command takes from `start` to `goal` changing at most `rate` per step."""
+    values, value = [], start
+    while value != goal:
+        change = goal - value
+        value = goal if abs(change) <= rate else value + float(np.sign(change)) * rate
+        values.append(value)
+    return values
+
+
+def expert_episode(env, expert, *, seed: int, predicate_key: str, options: dict | None = None,
+                   executed: Callable[[np.ndarray], np.ndarray] | None = None
+                   ) -> dict[str, np.ndarray] | None:
+    """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
+    action from it; the env executes `executed(action)`, default the action itself), or None
+    when it does not succeed within the time limit."""
+    obs, info = env.reset(seed=seed, options=options)
+    expert.reset(env)
+    columns: dict[str, list] = {"observation.state": [], "action": [], predicate_key: []}
+    pixels = isinstance(obs, dict)
+    if pixels:
+        columns[CAMERA_KEY] = []
+    while True:
+        action = expert.act(obs)
+        if expert.done:
+            break
+        columns["observation.state"].append(obs["state"] if pixels else obs)
+        columns["action"].append(action)
+        columns[predicate_key].append(info["predicates"])
+        if pixels:
+            columns[CAMERA_KEY].append(obs["pixels"])
+        obs, _, _, truncated, info = env.step(action if executed is None else executed(action))
+        if truncated:
+            return None
+    if not info["success"] or not columns["action"]:
+        return None
+    return {key: np.stack(values) for key, values in columns.items()}
+
+
 def demo_features(u, predicate_key: str, camera: bool, extra: dict | None = None) -> dict:
     """State, action, the oracle's predicates under `predicate_key`, `extra`, and the camera."""
     features = {

@@ -13,7 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from sim_bridge.envs.robosuite_tasks import YAW_LIMIT
-from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
+from sim_bridge.experts.demo_writer import (
+    demo_features,
+    expert_episode,
+    ramp,
+    write_demos,
+)
 
 PREDICATE_KEY = "observation.oracle_predicates"
 
@@ -223,12 +228,8 @@ class RobosuiteExpert:
         cfg = self.config
         if self._command == value:
             return
-        while self._command != value:
-            change = value - self._command
-            if abs(change) <= cfg.command_rate:
-                self._command = value
-            else:
-                self._command += float(np.sign(change)) * cfg.command_rate
+        for command in ramp(self._command, value, cfg.command_rate):
+            self._command = command
             yield self._action()
         for _ in range(cfg.settle_steps):
             yield self._action()
@@ -236,29 +237,8 @@ class RobosuiteExpert:
 
 def demonstration(env, expert: RobosuiteExpert, *, seed: int,
                   options: dict | None = None) -> dict[str, np.ndarray] | None:
-    """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
-    action from it), or None when it does not finish the task within the time limit."""
-    obs, info = env.reset(seed=seed, options=options)
-    expert.reset(env)
-    columns: dict[str, list] = {"observation.state": [], "action": [], PREDICATE_KEY: []}
-    pixels = isinstance(obs, dict)
-    if pixels:
-        columns[CAMERA_KEY] = []
-    while True:
-        action = expert.act(obs)
-        if expert.done:
-            break
-        columns["observation.state"].append(obs["state"] if pixels else obs)
-        columns["action"].append(action)
-        columns[PREDICATE_KEY].append(info["predicates"])
-        if pixels:
-            columns[CAMERA_KEY].append(obs["pixels"])
-        obs, _, _, truncated, info = env.step(action)
-        if truncated:
-            return None
-    if not info["success"] or not columns["action"]:
-        return None
-    return {key: np.stack(values) for key, values in columns.items()}
+    """One expert episode as LeRobot columns, or None when it does not finish the task."""
+    return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options)
 
 
 def _record(env_id: str, name: str, task: str):
