@@ -57,7 +57,8 @@ def main() -> None:
     args.out.with_suffix(".json").write_text(json.dumps(rows, indent=2) + "\n")
     lines = ["# Scripted robosuite experts", "",
              f"`.venv/bin/python -P scripts/eval_robosuite_experts.py --seeds {args.seeds}` "
-             "(Panda, OSC_POSE absolute, 20 Hz, state observations, one CPU core).", "",
+             "(Panda, OSC_POSE absolute, 20 Hz, state observations, one CPU core; seconds per "
+             "episode are wall time, and grow when other work shares the machine).", "",
              "| task | episodes | success | steps mean (min-max) | failed seeds | s per episode |",
              "|---|---|---|---|---|---|"]
     for r in rows:
