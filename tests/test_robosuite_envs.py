@@ -207,3 +207,25 @@ def test_record_demos_writes_a_stack_dataset(tmp_path):
     last = episode["observation.oracle_predicates"][-1]
     assert last[u.predicate_names.index("(grasped cube_a)")] == 0.0
     env.close()
+
+
+def test_place_goals_lie_in_their_bins_within_the_arms_reach(pick_place):
+    from sim_bridge.envs.robosuite_tasks import PLACE_REACH
+
+    u = pick_place.unwrapped
+    pick_place.reset(seed=0)
+    model, data = u.suite.sim.model, u.suite.sim.data
+    base = data.body_xpos[model.body_name2id("robot0_base")][:2]
+    for index, name in enumerate(u.objects):
+        goal = u.place_goal(name)
+        assert np.linalg.norm(goal[:2] - base) <= PLACE_REACH + 1e-9
+        assert not u.suite.not_in_bin([goal[0], goal[1], goal[2] + 0.05], index), name
+
+
+def test_home_path_ends_where_the_episode_started(pick_place):
+    u = pick_place.unwrapped
+    pick_place.reset(seed=5)
+    start = u.home_pose.copy()
+    path = u.home_path()
+    assert path.shape[1] == 5 and np.all(path[:, 4] == 0.0)  # the gripper stays open
+    np.testing.assert_allclose(path[-1, :4], start, atol=1e-6)
