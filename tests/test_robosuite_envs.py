@@ -218,8 +218,12 @@ def test_place_goals_lie_in_their_bins_within_the_arms_reach(pick_place):
     base = data.body_xpos[model.body_name2id("robot0_base")][:2]
     for index, name in enumerate(u.objects):
         goal = u.place_goal(name)
-        assert np.linalg.norm(goal[:2] - base) <= PLACE_REACH + 1e-9
         assert not u.suite.not_in_bin([goal[0], goal[1], goal[2] + 0.05], index), name
+        # Within reach, or, for a bin wholly beyond it (the can's), its point nearest the base.
+        center = u.bin_center(name)[:2]
+        half = np.array(u.suite.bin_size[:2]) / 4.0 - u.object_half_extents(name)[:2].max() - 0.03
+        nearest = np.linalg.norm(np.clip(base, center - half, center + half) - base)
+        assert np.linalg.norm(goal[:2] - base) <= max(PLACE_REACH, nearest) + 1e-9, name
 
 
 def test_home_path_ends_where_the_episode_started(pick_place):

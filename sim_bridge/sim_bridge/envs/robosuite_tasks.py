@@ -330,8 +330,9 @@ class PickPlaceEnv(RobosuiteTaskEnv):
 
     def place_goal(self, name: str) -> np.ndarray:
         """Where the object's bottom should come to rest: its bin's centre, or where that lies
-        beyond PLACE_REACH of the robot's base, the point toward the base at that reach, a
-        margin inside the bin's walls (a top-down Panda straightens its elbow further out)."""
+        beyond PLACE_REACH of the robot's base, the point toward the base at that reach, kept a
+        margin inside the bin's walls (so the can's bin, wholly beyond that reach, gets its
+        point nearest the base; a top-down Panda straightens its elbow further out)."""
         center = self.bin_center(name)
         base = self.suite.sim.data.body_xpos[self.suite.sim.model.body_name2id("robot0_base")]
         offset = center[:2] - base[:2]
