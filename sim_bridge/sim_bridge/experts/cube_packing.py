@@ -13,9 +13,9 @@ import numpy as np
 
 from sim_bridge.envs import cube_packing_scene as scene
 from sim_bridge.experts.demo_writer import (
+    GripperRamp,
     demo_features,
     expert_episode,
-    ramp,
     write_demos,
 )
 
@@ -80,7 +80,7 @@ class CubePackingExpertConfig:
             )
 
 
-class CubePackingExpert:
+class CubePackingExpert(GripperRamp):
     """Packs cubes one after another; `skill` is "pack_<color>" while that cube is handled."""
 
     def __init__(self, *, config: CubePackingExpertConfig | None = None, seed: int | None = None):
@@ -256,16 +256,6 @@ class CubePackingExpert:
                 step = min(speed * dt, dist)
                 self._target = self._target + delta * (step / dist)
                 self._speed = step / dt
-            yield self._action()
-
-    def _ramp_command(self, value: float) -> Iterator[np.ndarray]:
-        cfg = self.config
-        if self._command == value:
-            return
-        for command in ramp(self._command, value, cfg.command_rate):
-            self._command = command
-            yield self._action()
-        for _ in range(cfg.settle_steps):
             yield self._action()
 
 

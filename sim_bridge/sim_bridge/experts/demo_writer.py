@@ -1,7 +1,7 @@
 """What both experts' recorders share: the LeRobot feature spec and the attempt loop that
 keeps the successful episodes."""
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import gymnasium as gym
@@ -21,6 +21,20 @@ def ramp(start: float, goal: float, rate: float) -> list[float]:
         value = goal if abs(change) <= rate else value + float(np.sign(change)) * rate
         values.append(value)
     return values
+
+
+class GripperRamp:
+    """An expert's gripper command ramp: `_command` moves to a value at `config.command_rate`
+    per step, then holds `config.settle_steps` steps; `_action()` gives each step's action."""
+
+    def _ramp_command(self, value: float) -> Iterator[np.ndarray]:
+        if self._command == value:
+            return
+        for command in ramp(self._command, value, self.config.command_rate):
+            self._command = command
+            yield self._action()
+        for _ in range(self.config.settle_steps):
+            yield self._action()
 
 
 def expert_episode(env, expert, *, seed: int, predicate_key: str, options: dict | None = None,

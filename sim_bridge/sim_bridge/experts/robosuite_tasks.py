@@ -14,9 +14,9 @@ import numpy as np
 
 from sim_bridge.envs.robosuite_tasks import YAW_LIMIT
 from sim_bridge.experts.demo_writer import (
+    GripperRamp,
     demo_features,
     expert_episode,
-    ramp,
     write_demos,
 )
 
@@ -69,7 +69,7 @@ def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -
     return float(min(candidates, key=lambda c: abs(c - current_yaw)))
 
 
-class RobosuiteExpert:
+class RobosuiteExpert(GripperRamp):
     """Handles the env's objects one after another; `skill` names the one being handled
     (`pick_place_<object>` for PickPlace, `stack` for Stack)."""
 
@@ -223,16 +223,6 @@ class RobosuiteExpert:
             if abs(opening - previous) < cfg.finger_still:
                 return
             previous = opening
-
-    def _ramp_command(self, value: float) -> Iterator[np.ndarray]:
-        cfg = self.config
-        if self._command == value:
-            return
-        for command in ramp(self._command, value, cfg.command_rate):
-            self._command = command
-            yield self._action()
-        for _ in range(cfg.settle_steps):
-            yield self._action()
 
 
 def demonstration(env, expert: RobosuiteExpert, *, seed: int,
