@@ -1,19 +1,22 @@
 """The stack on real rclpy (rmw_fastrtps_cpp): transport, start-up, goal latency, skill rate.
 
-Run: .venv/bin/python -P benchmarks/bench_ros.py [--seconds S] [--out docs/results/ros_bench.json]
+Run: .venv/bin/python -P benchmarks/bench_ros.py [--count N] [--out docs/results/ros_bench.json]
+     .venv/bin/python -P benchmarks/bench_ros.py --stack robosuite_pick_place --no-transport \
+         --out docs/results/ros_bench_robosuite.json
 
 1. Transport: one-way latency and throughput of 1 KB and 100 KB messages
    (sensor_msgs/CompressedImage, CLOCK_MONOTONIC in the header: one clock for both processes)
    from a publisher process to a subscriber here; baseline in the same command: the same bytes
    over a multiprocessing pipe between the same two kinds of process.
-2. Start-up of the composed cube-packing stack until a client sees /planner/set_goal, the
-   ExecuteGoal action and every skill's ~/enable: six processes (container:=false) against
-   the two component containers (container:=true), on the same machine in one command.
+2. Start-up of a composed stack (--stack: cube packing by default, or robosuite PickPlace with
+   the Panda arm) until a client sees /planner/set_goal and every skill's ~/enable: six
+   processes (container:=false) against the two component containers (container:=true), on
+   the same machine in one command.
 3. On both: goal call -> first /action message, and the skill loop rate at the robot: control
    steps per second that ran a skill's row rather than a held command, from sim_bridge's
    /diagnostics, over the seconds a skill ran (the env runs at 20 Hz).
-Targets (issue 16): goal -> first action <= 200 ms, stack ready <= 12 s in a container,
-skill loop >= 20 Hz.
+Targets: goal -> first action <= 200 ms, stack ready <= 12 s in a container, skill loop
+>= 20 Hz for cube packing (issue 16); skill loop >= 10 Hz for robosuite (issue 18).
 """
 
 import argparse
@@ -40,7 +43,17 @@ from pacts_interfaces.srv import SetGoal
 
 REPO = Path(__file__).resolve().parents[1]
 SIZES = {"1 KB": 1024, "100 KB": 100 * 1024}
-SKILLS = ["pack_red", "pack_green", "pack_blue", "pack_yellow"]
+# stack -> its launch file, its skills and the goals timed on it (one skill each)
+STACKS = {
+    "cube_packing": dict(
+        launch="cube_packing.launch.yaml",
+        skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
+        goals=["(packed red)", "(packed blue)", "(packed yellow)"], goal_timeout_s=60.0),
+    "robosuite_pick_place": dict(
+        launch="robosuite_pick_place.launch.yaml",
+        skills=[f"pick_place_{o}" for o in ("milk", "bread", "cereal", "can")],
+        goals=["(in_bin milk)", "(in_bin can)"], goal_timeout_s=90.0),
+}
 
 
 # ---- 1. transport ----------------------------------------------------------------------------
@@ -125,7 +138,7 @@ def _transport_stats(received: list[tuple[int, int]], size: int, count: int) -> 
 
 # ---- 2. and 3. the stack ---------------------------------------------------------------------
 class StackClient(Node):
-    def __init__(self):
+    def __init__(self, skills: list[str]):
         super().__init__("bench_client")
         self.actions: list[tuple[float, int]] = []
         self.robot_rates: list[tuple[float, float]] = []  # (time, commanded steps per second)
@@ -141,7 +154,7 @@ class StackClient(Node):
         self.set_goal = self.create_client(SetGoal, "/planner/set_goal")
         self.reset_state = self.create_client(Trigger, "/planner/reset_state")
         self.reset_sim = self.create_client(Trigger, "/sim_bridge/reset")
-        self.enable = [self.create_client(SetBool, f"/{s}/enable") for s in SKILLS]
+        self.enable = [self.create_client(SetBool, f"/{s}/enable") for s in skills]
 
     def on_diagnostics(self, msg) -> None:
         for status in msg.status:
@@ -164,9 +177,9 @@ class StackClient(Node):
         return future.result()
 
 
-def start_stack(container: bool, log: Path) -> subprocess.Popen:
+def start_stack(launch: str, container: bool, log: Path) -> subprocess.Popen:
     cmd = [sys.executable, "-P", "-m", "pacts_ros.cli", "launch", "pacts_ros",
-           "cube_packing.launch.yaml", f"container:={str(container).lower()}", "camera:=false"]
+           launch, f"container:={str(container).lower()}", "camera:=false"]
     return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT,
                             start_new_session=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
 
@@ -180,18 +193,19 @@ def stop_stack(stack: subprocess.Popen) -> int:
         return stack.wait()
 
 
-def stack_run(container: bool, goals: list[str], out: Path) -> dict:
+def stack_run(stack_name: str, container: bool, out: Path) -> dict:
+    spec = STACKS[stack_name]
     started = time.monotonic()
-    stack = start_stack(container, out / f"launch_container_{container}.log")
-    client = StackClient()
-    result: dict = {"container": container}
+    stack = start_stack(spec["launch"], container, out / f"{stack_name}_container_{container}.log")
+    client = StackClient(spec["skills"])
+    result: dict = {"stack": stack_name, "container": container}
     try:
         if not client.spin_until(client.ready, 180.0):
             raise RuntimeError(f"stack not ready after 180 s (log in {out})")
         result["ready_s"] = round(time.monotonic() - started, 2)
         client.spin_until(lambda: False, 6.0)  # the skills trace their backbones meanwhile
         firsts, rates = [], []
-        for goal in goals:
+        for goal in spec["goals"]:
             client.call(client.reset_sim, Trigger.Request())
             client.call(client.reset_state, Trigger.Request())
             # Past the planner's step_pause_s (2 s, the arm's way home): a goal sent sooner
@@ -203,7 +217,7 @@ def stack_run(container: bool, goals: list[str], out: Path) -> dict:
             if not response.accepted:
                 raise RuntimeError(f"goal {goal} refused: {response.message}")
             client.spin_until(lambda: client.status is not None and client.status.goal
-                              and client.status.state in (3, 4, 5), 60.0)
+                              and client.status.state in (3, 4, 5), spec["goal_timeout_s"])
             if client.actions:
                 firsts.append(1e3 * (client.actions[0][0] - sent))
                 # whole seconds inside the skill's run (the first and last are partial)
@@ -223,6 +237,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--count", type=int, default=500, help="messages per transport case")
     parser.add_argument("--out", type=Path, default=REPO / "docs/results/ros_bench.json")
+    parser.add_argument("--stack", choices=sorted(STACKS), default="cube_packing")
+    parser.add_argument("--no-transport", action="store_true", help="time only the stack")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", "42")
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -230,7 +246,7 @@ def main() -> int:
     report: dict = {"rmw": rclpy.utilities.get_rmw_implementation_identifier(),
                     "transport": {}, "stack": []}
     cases = [(name, size, mode) for name, size in SIZES.items() for mode in ("latency", "burst")]
-    for name, size, mode in tqdm(cases, desc="transport"):
+    for name, size, mode in tqdm([] if args.no_transport else cases, desc="transport"):
         rate = 200.0 if mode == "latency" else 0.0
         ros = ros_transport(size, args.count, rate)
         pipe = pipe_transport(size, args.count, rate)
@@ -239,11 +255,10 @@ def main() -> int:
             "rclpy": ros, "pipe": pipe,
             "rclpy_over_pipe": round(ros.get(ratio_key, float("nan"))
                                      / max(pipe.get(ratio_key, float("nan")), 1e-9), 2)}
-    goals = ["(packed red)", "(packed blue)", "(packed yellow)"]
     out = REPO / "outputs" / "bench_ros"  # the stacks' launch logs
     out.mkdir(parents=True, exist_ok=True)
     for container in tqdm([False, True], desc="stack"):
-        report["stack"].append(stack_run(container, goals, out))
+        report["stack"].append(stack_run(args.stack, container, out))
     separate, composed = report["stack"]
     report["ready_container_over_separate"] = round(composed["ready_s"] / separate["ready_s"], 2)
     rclpy.shutdown()

@@ -10,6 +10,7 @@ from pacts_core.data.transforms import (
     DeltaActions,
     GoalFrame,
     IncrementActions,
+    Offset,
     Representation,
     RepresentationError,
 )
@@ -46,6 +47,34 @@ def test_increments_are_steps_from_the_agent_and_sum_back():
     assert Representation.from_dict(rep.to_dict(), ["x", "y"], 2).to_dict() == {
         "action": {"kind": "increments", "reference": ["x", "y"]}
     }
+
+
+def test_a_none_reference_keeps_its_action_channel_absolute():
+    rep = Representation.from_dict(
+        {"action": {"kind": "delta", "reference": ["x", None]}}, ["x", "v"], 2)
+    state = np.array([[10.0, 3.0]], np.float32)
+    actions = np.array([[[12.0, 1.0], [9.0, 0.0]]], np.float32)
+    encoded = rep.encode_actions(actions, state)
+    np.testing.assert_array_equal(encoded[0], [[2.0, 1.0], [-1.0, 0.0]])  # gripper untouched
+    np.testing.assert_array_equal(rep.decode_actions(encoded, state), actions)
+    assert rep.to_dict() == {"action": {"kind": "delta", "reference": ["x", None]}}
+    with pytest.raises(RepresentationError, match="every reference None are absolute"):
+        Representation(["x", "v"], 2, action=DeltaActions((None, None)))
+
+
+def test_offset_is_an_object_seen_from_the_hand():
+    names = ["eef_x", "eef_y", "eef_z", "can_x", "can_y", "can_z"]
+    rep = Representation.from_dict({"observation": [
+        {"kind": "offset", "origin": names[:3], "to": names[3:]}]}, names, 5)
+    state = np.array([[0.1, -0.2, 1.0, 0.15, -0.2, 0.86]], np.float32)
+    features = rep.state_features(state)
+    assert rep.feature_names[6:] == ["can_x_from_eef_x", "can_y_from_eef_y", "can_z_from_eef_z"]
+    np.testing.assert_allclose(features[0, 6:], [0.05, 0.0, -0.14], atol=1e-6)
+    assert Representation.from_dict(rep.to_dict(), names, 5).to_dict() == rep.to_dict()
+    with pytest.raises(RepresentationError, match="as many 'to' as 'origin'"):
+        Offset(origin=("eef_x",), to=("can_x", "can_y"))
+    with pytest.raises(RepresentationError, match=r"state channel\(s\) \['milk_x'\]"):
+        Representation(names, 5, observation=[Offset(("eef_x",), ("milk_x",))])
 
 
 def test_goal_frame_is_zero_at_the_goal_and_rotates_with_the_block():

@@ -18,12 +18,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-# env -> its objects, the atom a goal asks for of each, and the perturbation that undoes it
+# env -> its objects, the atom a goal asks for of each, the perturbation that undoes it, and
+# the seconds a four-object goal with one perturbation needs on a loaded machine
 TASKS = {
     "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
-                         undo="unpack {}", title="cube packing"),
+                         undo="unpack {}", title="cube packing", timeout_s=90.0),
     "robosuite_pick_place": dict(objects=("milk", "bread", "cereal", "can"), atom="(in_bin {})",
-                                 undo="knock {}", title="robosuite PickPlace, Panda arm"),
+                                 undo="knock {}", title="robosuite PickPlace, Panda arm",
+                                 timeout_s=240.0),
 }
 
 
@@ -145,7 +147,8 @@ def run_compose_eval(args: argparse.Namespace) -> int:
         jobs = [(g, p, s) for s in range(args.seeds) for p in conditions for g in goals]
         rng = random.Random(args.seed)
         for colors, perturb, _ in tqdm(jobs, desc="compose-eval"):
-            rows.append(run_goal(client, colors, perturb, rng, args.timeout, args.env))
+            rows.append(run_goal(client, colors, perturb, rng,
+                                 args.timeout or TASKS[args.env]["timeout_s"], args.env))
             (out / "results.json").write_text(json.dumps(rows, indent=2))
     finally:
         client.close()
@@ -168,7 +171,8 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
     parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both",
                         help="undo the first goal object taken as done: never, always, or both")
-    parser.add_argument("--timeout", type=float, default=90.0, help="seconds per goal")
+    parser.add_argument("--timeout", type=float, default=0.0,
+                        help="seconds per goal (default: the env's, 90 for cube packing)")
     parser.add_argument("--limit", type=int, default=0, help="only the first N goals (smoke runs)")
     parser.add_argument("launch_args", nargs="*", metavar="NAME:=VALUE",
                         help="arguments of the env's launch file")

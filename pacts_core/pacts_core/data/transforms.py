@@ -10,6 +10,11 @@ shipped skill cannot be run in another frame than it was trained in.
       action: {kind: delta, reference: [agent_x, agent_y]}
       observation:
         - {kind: goal_frame, block: t, goal: [400.0, 256.0, 0.0]}
+
+    representation:                       # a robosuite pick: gripper command stays absolute
+      action: {kind: delta, reference: [eef_x, eef_y, eef_z, eef_yaw, null]}
+      observation:
+        - {kind: offset, origin: [eef_x, eef_y, eef_z], to: [can_x, can_y, can_z]}
 """
 
 from __future__ import annotations
@@ -37,17 +42,22 @@ class DeltaActions:
     history): a target position as an offset from where the agent is. Offsets span a small
     range, so their normalisation resolves finer steps than absolute targets over the scene."""
 
-    reference: tuple[str, ...]
-    """State channels subtracted from the action channels, in action order (agent_x, agent_y)."""
+    reference: tuple[str | None, ...]
+    """State channels subtracted from the action channels, in action order (agent_x, agent_y);
+    None keeps that channel absolute (a gripper command has no state to be relative to)."""
     kind = "delta"
 
-    def bind(self, state_names: list[str], action_dim: int) -> list[int]:
+    def bind(self, state_names: list[str], action_dim: int) -> list[int | None]:
         if len(self.reference) != action_dim:
             raise RepresentationError(
-                f"delta actions need one reference per action channel: {action_dim} actions, "
-                f"reference {list(self.reference)}"
+                f"delta actions need one reference per action channel (None: absolute): "
+                f"{action_dim} actions, reference {list(self.reference)}"
             )
-        return _indices(state_names, list(self.reference), "delta actions' reference")
+        if all(r is None for r in self.reference):
+            raise RepresentationError("delta actions with every reference None are absolute")
+        named = [r for r in self.reference if r is not None]
+        found = iter(_indices(state_names, named, "delta actions' reference"))
+        return [None if r is None else next(found) for r in self.reference]
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "reference": list(self.reference)}
@@ -123,8 +133,41 @@ class GoalFrame:
         }
 
 
-ObservationTransform = GoalFrame
-OBSERVATION_KINDS = {"goal_frame": GoalFrame}
+@dataclass(frozen=True)
+class Offset:
+    """Appends `to` minus `origin`, channel by channel: an object's position as seen from the
+    hand. Which phase a pick is in (above it, around it, lifting it) shows in a few centimetres
+    of these, a small part of the absolute coordinates' range over the table."""
+
+    origin: tuple[str, ...]
+    """State channels subtracted (eef_x, eef_y, eef_z)."""
+    to: tuple[str, ...]
+    """State channels they are subtracted from, in the same order (can_x, can_y, can_z)."""
+    kind = "offset"
+
+    def __post_init__(self) -> None:
+        if not self.origin or len(self.origin) != len(self.to):
+            raise RepresentationError(
+                f"offset needs as many 'to' as 'origin' channels (at least one), got "
+                f"origin {list(self.origin)}, to {list(self.to)}"
+            )
+
+    def names(self) -> list[str]:
+        return [f"{t}_from_{o}" for o, t in zip(self.origin, self.to, strict=True)]
+
+    def bind(self, state_names: list[str]) -> list[int]:
+        return _indices(state_names, list(self.origin) + list(self.to), "offset")
+
+    def features(self, state: np.ndarray, index: list[int]) -> np.ndarray:
+        n = len(self.origin)
+        return (state[..., index[n:]] - state[..., index[:n]]).astype(np.float32)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "origin": list(self.origin), "to": list(self.to)}
+
+
+ObservationTransform = GoalFrame | Offset
+OBSERVATION_KINDS = {"goal_frame": GoalFrame, "offset": Offset}
 ACTION_KINDS = {"delta": DeltaActions, "increments": IncrementActions}
 
 
@@ -135,7 +178,7 @@ def _build(kinds: dict[str, type], spec: Any, what: str):
     kind = kinds.get(spec["kind"])
     if kind is None:
         raise RepresentationError(f"unknown {what} kind {spec['kind']!r}; known: {sorted(kinds)}")
-    for key in ("reference", "goal", "agent"):
+    for key in ("reference", "goal", "agent", "origin", "to"):
         if key in fields and isinstance(fields[key], list):
             fields[key] = tuple(fields[key])
     try:
@@ -217,9 +260,11 @@ class Representation:
     def offsets(self, state: np.ndarray) -> np.ndarray:
         """[..., D] current state -> [..., A] what delta actions are relative to (0 if absolute)."""
         state = np.asarray(state, dtype=np.float32)
-        if self._action_index is None:
-            return np.zeros((*state.shape[:-1], self.action_dim), np.float32)
-        return state[..., self._action_index]
+        offsets = np.zeros((*state.shape[:-1], self.action_dim), np.float32)
+        for channel, index in enumerate(self._action_index or []):
+            if index is not None:
+                offsets[..., channel] = state[..., index]
+        return offsets
 
     def encode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:
         """Env actions [..., H, A] from the observation `current_state` [..., D] -> network's."""
