@@ -222,7 +222,10 @@ def stack_run(stack_name: str, container: bool, out: Path) -> dict:
                 firsts.append(1e3 * (client.actions[0][0] - sent))
                 # whole seconds inside the skill's run (the first and last are partial)
                 start, end = client.actions[0][0] + 1.0, client.actions[-1][0]
-                rates += [rate for at, rate in client.robot_rates if start <= at <= end]
+                # only seconds with a chunk in them: not the arm's way home between attempts
+                chunks = [at for at, _ in client.actions]
+                rates += [rate for at, rate in client.robot_rates if start <= at <= end
+                          and any(at - 1.0 < c <= at for c in chunks)]
         result["goal_to_first_action_ms"] = [round(f, 1) for f in firsts]
         result["goal_to_first_action_ms_median"] = round(statistics.median(firsts), 1)
         result["skill_loop_hz_median"] = round(statistics.median(rates), 1)

@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 W=${1:-runs/robosuite}
-STEPS=${2:-3000}
+STEPS=${2:-12000}
 EPISODES=${3:-120}
 OBJECTS=${4:-milk bread cereal can}
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}

@@ -233,3 +233,35 @@ def test_home_path_ends_where_the_episode_started(pick_place):
     path = u.home_path()
     assert path.shape[1] == 5 and np.all(path[:, 4] == 0.0)  # the gripper stays open
     np.testing.assert_allclose(path[-1, :4], start, atol=1e-6)
+
+
+@pytest.mark.parametrize("obj", ["milk", "bread", "cereal", "can"])
+def test_the_shipped_pick_place_skills_fit_the_env(pick_place, obj):
+    from pacts_core.inference import load_policy
+
+    policy = load_policy(f"models/robosuite_pick_place/pick_place_{obj}", compile=None)
+    assert policy.skill == f"pick_place_{obj}"
+    assert policy.state_names == list(pick_place.unwrapped.state_names)
+    assert policy.predicate_names == list(pick_place.unwrapped.predicate_names)
+
+
+# cereal and can do not yet approach their object (models/robosuite_pick_place/MODEL_CARD.md)
+@pytest.mark.parametrize("obj", ["milk", "bread"])
+def test_a_shipped_pick_place_skill_reaches_for_its_object(pick_place, obj):
+    """From a seeded start the hand closes at least half of its distance to the object within
+    48 steps (the expert closes 83-95 % on this seed; half leaves room for a slower approach)."""
+    from pacts_core.inference import load_policy
+
+    policy = load_policy(f"models/robosuite_pick_place/pick_place_{obj}", compile=None)
+    u = pick_place.unwrapped
+    obs, _ = pick_place.reset(seed=10_000)
+    history = [obs, obs]
+    start = np.linalg.norm(u.object_position(obj) - obs[:3])
+    for step in range(0, 48, 8):
+        actions, beliefs = policy.sample(np.stack(history[-2:]), seed=step)
+        assert np.isfinite(actions).all() and ((beliefs >= 0) & (beliefs <= 1)).all()
+        for action in actions[:8]:
+            obs, *_ = pick_place.step(action)
+            history.append(obs)
+    end = np.linalg.norm(u.object_position(obj) - obs[:3])
+    assert start > 0.15 and end < 0.5 * start, f"{start:.3f} m -> {end:.3f} m"

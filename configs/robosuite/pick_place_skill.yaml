@@ -9,7 +9,7 @@ policy:
   backbone: {kind: unet, down_dims: [32, 64, 128], kernel_size: 5, n_groups: 8}
   objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 16, sampler: ddim}
 train:
-  steps: 3000  # the shipped skills (models/robosuite_pick_place/MODEL_CARD.md)
+  steps: 12000  # models/robosuite_pick_place/MODEL_CARD.md says how each shipped skill got there
   batch_size: 128
   lr: 1.0e-3
   warmup_steps: 200
