@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 from pacts_core.data.lerobot import LeRobotDataset
+from pacts_core.evaluation.skill_eval import samples_against_expert
 from pacts_core.inference import load_policy
 from sim_bridge.envs.push_barrier_layout import PushBarrierLayout
 from sim_bridge.envs.push_barrier_world import PushBarrierWorld
@@ -53,10 +54,8 @@ def main() -> int:
         usable = usable[(covered >= BANDS[0][0]) & (covered < BANDS[-1][1])
                         & (usable >= policy.n_obs_steps - 1) & (usable + COMPARED < len(states))]
         for t in usable[:: args.every]:
-            history = states[t - policy.n_obs_steps + 1: t + 1]
-            sampled, _ = policy.sample(np.repeat(history[None], SAMPLES, axis=0), seed=int(t))
-            expert = actions[t: t + COMPARED]
-            error = np.linalg.norm(sampled[:, :COMPARED] - expert[None], axis=-1).mean(-1)
+            sampled, expert = samples_against_expert(policy, states, actions, t, SAMPLES, COMPARED)
+            error = np.linalg.norm(sampled - expert[None], axis=-1).mean(-1)
             rows.append((covered[t], error.min(), np.median(error)))
     rows = np.array(rows).reshape(-1, 3)
     result = {"skill": policy.skill, "dataset": str(args.dataset), "bands": []}

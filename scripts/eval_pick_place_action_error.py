@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from pacts_core.data.lerobot import LeRobotDataset
+from pacts_core.evaluation.skill_eval import samples_against_expert
 from pacts_core.inference import load_policy
 
 SAMPLES = 16
@@ -52,12 +53,9 @@ def main() -> int:
                      else "reaching" if labels[t, empty] >= 0.5 else None)
             if phase is None:
                 continue
-            history = states[t - policy.n_obs_steps + 1: t + 1]
-            sampled, _ = policy.sample(np.repeat(history[None], SAMPLES, axis=0), seed=int(t))
-            expert = actions[t: t + COMPARED]
-            cm = 100 * np.linalg.norm(sampled[:, :COMPARED, :3] - expert[None, :, :3],
-                                      axis=-1).mean(-1)
-            gripper = ((sampled[:, :COMPARED, 4] >= 0.5) == (expert[None, :, 4] >= 0.5)).mean(-1)
+            sampled, expert = samples_against_expert(policy, states, actions, t, SAMPLES, COMPARED)
+            cm = 100 * np.linalg.norm(sampled[..., :3] - expert[None, :, :3], axis=-1).mean(-1)
+            gripper = ((sampled[..., 4] >= 0.5) == (expert[None, :, 4] >= 0.5)).mean(-1)
             rows[phase].append((cm.min(), np.median(cm), np.median(gripper)))
     result = {"skill": policy.skill, "dataset": str(args.dataset), "phases": {}}
     for phase, values in rows.items():

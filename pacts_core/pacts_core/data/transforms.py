@@ -202,7 +202,10 @@ class Representation:
         self.observation = list(observation or [])
         self.action = action
         self._observation_index = [t.bind(self.state_names) for t in self.observation]
-        self._action_index = action.bind(self.state_names, action_dim) if action else None
+        bound = action.bind(self.state_names, action_dim) if action else []
+        # action channels that are relative, and the state channels they are relative to
+        self._relative_channels = [c for c, i in enumerate(bound) if i is not None]
+        self._reference_index = [i for i in bound if i is not None]
 
     @classmethod
     def from_dict(
@@ -261,9 +264,7 @@ class Representation:
         """[..., D] current state -> [..., A] what delta actions are relative to (0 if absolute)."""
         state = np.asarray(state, dtype=np.float32)
         offsets = np.zeros((*state.shape[:-1], self.action_dim), np.float32)
-        for channel, index in enumerate(self._action_index or []):
-            if index is not None:
-                offsets[..., channel] = state[..., index]
+        offsets[..., self._relative_channels] = state[..., self._reference_index]
         return offsets
 
     def encode_actions(self, actions: np.ndarray, current_state: np.ndarray) -> np.ndarray:

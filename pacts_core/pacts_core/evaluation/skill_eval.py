@@ -30,6 +30,16 @@ class SkillEpisode:
     """What the env answered to the perturbation."""
 
 
+def samples_against_expert(policy, states: np.ndarray, actions: np.ndarray, t: int,
+                           samples: int = 16, compared: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """The action-error proxy's protocol at frame t of a demonstration: `samples` chunks drawn
+    (seed t) from the observation history ending at t, their first `compared` actions
+    [samples, compared, A], and the expert's next `compared` actions [compared, A]."""
+    history = states[t - policy.n_obs_steps + 1: t + 1]
+    sampled, _ = policy.sample(np.repeat(history[None], samples, axis=0), seed=int(t))
+    return sampled[:, :compared], actions[t: t + compared]
+
+
 def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bool]]:
     """(index into the env's predicate vector, wanted value) for each effect atom."""
     names = list(env.unwrapped.predicate_names)
