@@ -196,6 +196,24 @@ def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
                                    train=train, init=str(tmp_path / "a" / "last")))
 
 
+def test_channel_losses_read_a_checkpoints_loss_per_action_and_belief(tmp_path):
+    from pacts_core.training.config import RunConfig
+    from pacts_core.training.diagnostics import channel_losses, checkpoint_trainer
+    from pacts_core.training.run import trainer_from_run
+
+    dataset = str(write_bimodal_dataset(tmp_path / "data", episodes=20))
+    policy = {"horizon": 16, "backbone": {"kind": "unet", "down_dims": [32, 64]}}
+    run = RunConfig(dataset=dataset, output=str(tmp_path / "a"), policy=policy,
+                    train={"steps": 150, "batch_size": 32, "lr": 2e-3, "warmup_steps": 10})
+    untrained = channel_losses(trainer_from_run(run), batches=4, batch_size=64)
+    trainer_from_run(run).fit()
+    trained = channel_losses(checkpoint_trainer(tmp_path / "a" / "last"), batches=4,
+                             batch_size=64)
+    assert list(trained) == ["target_x", "target_y", "(at left)", "(at right)"]
+    for name, loss in trained.items():  # every channel learned something the fresh net had not
+        assert loss < 0.8 * untrained[name], (name, loss, untrained[name])
+
+
 def test_train_cli_names_bad_config_keys(tmp_path):
     result = subprocess.run(
         [
