@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the shipped robosuite PickPlace skills: demonstrations -> toolkit segmentation ->
-# one PACTS model per object -> float16 export into models/robosuite_pick_place/ -> evaluation.
+# one PACTS model per object (configs/robosuite/pick_place_skill.yaml: CFM + UNet) -> float16
+# export into models/robosuite_pick_place/ -> evaluation alone over 20 starts.
 #   bash scripts/train_robosuite_skills.sh [work_dir] [steps] [episodes] [objects] [representation]
+# episodes: per recording; three recordings (seeds 50000, 60000, 70000) are trained on together.
 # representation: absolute (the shipped skills) or offset_delta (each skill's object seen from
 # the hand, delta hand targets, the gripper command absolute; models/.../MODEL_CARD.md).
 # The demonstrations handle the four objects in random order (the expert's default is tallest
@@ -10,24 +12,32 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 W=${1:-runs/robosuite}
-STEPS=${2:-12000}
+STEPS=${2:-8000}
 EPISODES=${3:-120}
 OBJECTS=${4:-milk bread cereal can}
 REPRESENTATION=${5:-absolute}
+SEEDS="50000 60000 70000"
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
-[ -d "$W/pick_place_demos" ] || $P record-demos --env robosuite_pick_place \
-  --out "$W/pick_place_demos" --episodes "$EPISODES" --seed 50000 --expert-arg order=random
-[ -d "$W/pick_place_skills" ] || $P segment "$W/pick_place_demos" --pddl pddl/robosuite_pick_place \
-  --from-oracle --output-dir "$W/pick_place_skills" --min-hold 2
+for seed in $SEEDS; do  # two recorders at a time (one per core)
+  [ -d "$W/demos_$seed" ] || $P record-demos --env robosuite_pick_place --out "$W/demos_$seed" \
+    --episodes "$EPISODES" --seed "$seed" --expert-arg order=random &
+  [ "$seed" = 60000 ] && wait
+done
+wait
+for seed in $SEEDS; do
+  [ -d "$W/skills_$seed" ] || $P segment "$W/demos_$seed" --pddl pddl/robosuite_pick_place \
+    --from-oracle --output-dir "$W/skills_$seed" --min-hold 2
+done
 for o in $OBJECTS; do
   case $REPRESENTATION in
     absolute) representation="representation={}" ;;
     offset_delta) representation="representation={action: {kind: delta, reference: [eef_x, eef_y, eef_z, eef_yaw, null]}, observation: [{kind: offset, origin: [eef_x, eef_y, eef_z], to: [${o}_x, ${o}_y, ${o}_z]}]}" ;;
     *) echo "representation must be absolute or offset_delta, got $REPRESENTATION" >&2; exit 2 ;;
   esac
+  datasets=$(for seed in $SEEDS; do printf '%s, ' "$W/skills_$seed/pick_place_$o"; done)
   $P train --config configs/robosuite/pick_place_skill.yaml --set \
-    dataset="$W/pick_place_skills/pick_place_$o" output="$W/runs/pick_place_$o" \
+    "dataset=[${datasets%, }]" output="$W/runs/pick_place_$o" \
     skill="pick_place_$o" train.steps="$STEPS" "$representation"
   $P export "$W/runs/pick_place_$o/last" "models/robosuite_pick_place/pick_place_$o"
 done

@@ -245,8 +245,7 @@ def test_the_shipped_pick_place_skills_fit_the_env(pick_place, obj):
     assert policy.predicate_names == list(pick_place.unwrapped.predicate_names)
 
 
-# cereal and can do not yet approach their object (models/robosuite_pick_place/MODEL_CARD.md)
-@pytest.mark.parametrize("obj", ["milk", "bread"])
+@pytest.mark.parametrize("obj", ["milk", "bread", "cereal", "can"])
 def test_a_shipped_pick_place_skill_reaches_for_its_object(pick_place, obj):
     """From a seeded start the hand closes at least half of its distance to the object within
     48 steps (the expert closes 83-95 % on this seed; half leaves room for a slower approach)."""
