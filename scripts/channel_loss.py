@@ -17,8 +17,7 @@ def main() -> int:
     parser.add_argument("--dataset", nargs="*", help="default: the datasets it was trained on")
     parser.add_argument("--batches", type=int, default=8)
     args = parser.parse_args()
-    dataset = args.dataset[0] if args.dataset and len(args.dataset) == 1 else args.dataset
-    losses = channel_losses(checkpoint_trainer(args.checkpoint, dataset), args.batches)
+    losses = channel_losses(checkpoint_trainer(args.checkpoint, args.dataset), args.batches)
     print(json.dumps({"checkpoint": args.checkpoint, "mean": sum(losses.values()) / len(losses),
                       "channels": losses}, indent=2))
     return 0

@@ -22,7 +22,7 @@ P=.venv/bin/pacts
 for seed in $SEEDS; do  # two recorders at a time (one per core)
   [ -d "$W/demos_$seed" ] || $P record-demos --env robosuite_pick_place --out "$W/demos_$seed" \
     --episodes "$EPISODES" --seed "$seed" --expert-arg order=random &
-  [ "$seed" = 60000 ] && wait
+  if [ "$seed" = 60000 ]; then wait; fi
 done
 wait
 for seed in $SEEDS; do

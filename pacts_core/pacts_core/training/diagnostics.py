@@ -25,8 +25,9 @@ def channel_losses(
     policy = trainer.policy
     if not hasattr(policy, "objective"):
         raise ValueError(f"{type(policy).__name__} generates no channels (predicate_only?)")
+    beliefs = policy.channels > policy.action_dim  # a multitask head gives beliefs, not generated
     names = list(trainer.metadata["action_names"])
-    if policy.has_beliefs:
+    if beliefs:
         names += list(policy.config.predicate_names)
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
@@ -39,7 +40,7 @@ def channel_losses(
                 rng.integers(0, len(trainer.dataset), batch_size).tolist()
             )
             parts = [batch["action"]]
-            if policy.has_beliefs:
+            if beliefs:
                 parts.append(labels_to_signed(batch["predicates"]))
             per_element = policy.objective.loss(
                 policy.backbone, torch.cat(parts, dim=-1), policy.encode(batch)
