@@ -4,8 +4,10 @@
 # export into models/robosuite_pick_place/ -> evaluation alone over 20 starts.
 #   bash scripts/train_robosuite_skills.sh [work_dir] [steps] [episodes] [objects] [representation]
 # episodes: per recording; three recordings (seeds 50000, 60000, 70000) are trained on together.
-# representation: absolute (the shipped skills) or offset_delta (each skill's object seen from
-# the hand, delta hand targets, the gripper command absolute; models/.../MODEL_CARD.md).
+# representation: shipped (the shipped skills: absolute coordinates; cereal adds its box's
+# heading, and can trains on, resumed to twice the steps), absolute (all four plain, steps as
+# given) or offset_delta (each skill's object seen from the hand, delta hand targets, the
+# gripper command absolute); the levers' numbers are in models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
 # first, which never leaves a short object's skill a scene with tall ones still to move).
 set -euo pipefail
@@ -15,7 +17,7 @@ W=${1:-runs/robosuite}
 STEPS=${2:-8000}
 EPISODES=${3:-120}
 OBJECTS=${4:-milk bread cereal can}
-REPRESENTATION=${5:-absolute}
+REPRESENTATION=${5:-shipped}
 SEEDS="50000 60000 70000"
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
@@ -31,14 +33,20 @@ for seed in $SEEDS; do
 done
 for o in $OBJECTS; do
   case $REPRESENTATION in
-    absolute) representation="representation={}" ;;
+    shipped | absolute) representation="representation={}" ;;
     offset_delta) representation="representation={action: {kind: delta, reference: [eef_x, eef_y, eef_z, eef_yaw, null]}, observation: [{kind: offset, origin: [eef_x, eef_y, eef_z], to: [${o}_x, ${o}_y, ${o}_z]}]}" ;;
-    *) echo "representation must be absolute or offset_delta, got $REPRESENTATION" >&2; exit 2 ;;
+    *) echo "representation must be shipped, absolute or offset_delta, got $REPRESENTATION" >&2; exit 2 ;;
   esac
+  if [ "$REPRESENTATION" = shipped ] && [ "$o" = cereal ]; then  # the tall box's grasp yaw
+    representation="representation={observation: [{kind: heading, quaternion: [cereal_qw, cereal_qx, cereal_qy, cereal_qz], symmetry: 2}]}"
+  fi
   datasets=$(for seed in $SEEDS; do printf '%s, ' "$W/skills_$seed/pick_place_$o"; done)
-  $P train --config configs/robosuite/pick_place_skill.yaml --set \
-    "dataset=[${datasets%, }]" output="$W/runs/pick_place_$o" \
-    skill="pick_place_$o" train.steps="$STEPS" "$representation"
+  run=(--config configs/robosuite/pick_place_skill.yaml --set "dataset=[${datasets%, }]"
+       output="$W/runs/pick_place_$o" skill="pick_place_$o" "$representation")
+  $P train "${run[@]}" train.steps="$STEPS"
+  if [ "$REPRESENTATION" = shipped ] && [ "$o" = can ]; then  # a warm restart: a new schedule
+    $P train "${run[@]}" train.steps=$((2 * STEPS)) --resume
+  fi
   $P export "$W/runs/pick_place_$o/last" "models/robosuite_pick_place/pick_place_$o"
 done
 .venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \

@@ -9,6 +9,7 @@ from pacts_core.data.normalize import MinMaxNormalizer
 from pacts_core.data.transforms import (
     DeltaActions,
     GoalFrame,
+    Heading,
     IncrementActions,
     Offset,
     Representation,
@@ -75,6 +76,37 @@ def test_offset_is_an_object_seen_from_the_hand():
         Offset(origin=("eef_x",), to=("can_x", "can_y"))
     with pytest.raises(RepresentationError, match=r"state channel\(s\) \['milk_x'\]"):
         Representation(names, 5, observation=[Offset(("eef_x",), ("milk_x",))])
+
+
+def test_heading_reads_a_boxs_yaw_modulo_its_symmetry_whatever_the_quaternions_sign():
+    names = ["eef_x", "box_qw", "box_qx", "box_qy", "box_qz"]
+    rep = Representation.from_dict({"observation": [
+        {"kind": "heading", "quaternion": names[1:], "symmetry": 2}]}, names, 5)
+    assert rep.feature_names[5:] == ["box_heading2_cos", "box_heading2_sin"]
+
+    def about_z(yaw, sign=1.0):
+        return sign * np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+    yaws = np.array([0.3, 0.3 + np.pi, -1.2])
+    signs = (1.0, -1.0, 1.0)
+    state = np.array([[0.0, *about_z(y, s)] for y, s in zip(yaws, signs, strict=True)], np.float32)
+    features = rep.state_features(state)[:, 5:]
+    np.testing.assert_allclose(features[:, 0], np.cos(2 * yaws), atol=1e-6)
+    np.testing.assert_allclose(features[:, 1], np.sin(2 * yaws), atol=1e-6)
+    # turned by pi (and written with the other sign), the box reads the same
+    np.testing.assert_allclose(features[0], features[1], atol=1e-6)
+    # a tilt about x does not change the heading
+    tilt = np.array([np.cos(0.2), np.sin(0.2), 0.0, 0.0])
+    w1, x1, y1, z1 = about_z(-1.2)
+    w2, x2, y2, z2 = tilt
+    tilted = [w1 * w2 - x1 * x2, w1 * x2 + x1 * w2, z1 * x2, z1 * w2]  # q_z * q_x (y1 = 0)
+    np.testing.assert_allclose(rep.state_features(np.array([[0.0, *tilted]]))[0, 5:],
+                               features[2], atol=1e-5)
+    assert Representation.from_dict(rep.to_dict(), names, 5).to_dict() == rep.to_dict()
+    with pytest.raises(RepresentationError, match="4 quaternion channels"):
+        Heading(quaternion=("box_qw", "box_qx"))
+    with pytest.raises(RepresentationError, match="symmetry must be an int >= 1"):
+        Heading(quaternion=tuple(names[1:]), symmetry=0)
 
 
 def test_goal_frame_is_zero_at_the_goal_and_rotates_with_the_block():

@@ -15,6 +15,10 @@ shipped skill cannot be run in another frame than it was trained in.
       action: {kind: delta, reference: [eef_x, eef_y, eef_z, eef_yaw, null]}
       observation:
         - {kind: offset, origin: [eef_x, eef_y, eef_z], to: [can_x, can_y, can_z]}
+
+    representation:                       # a box's heading, for the yaw that grasps it
+      observation:
+        - {kind: heading, quaternion: [cereal_qw, cereal_qx, cereal_qy, cereal_qz], symmetry: 2}
 """
 
 from __future__ import annotations
@@ -166,8 +170,49 @@ class Offset:
         return {"kind": self.kind, "origin": list(self.origin), "to": list(self.to)}
 
 
-ObservationTransform = GoalFrame | Offset
-OBSERVATION_KINDS = {"goal_frame": GoalFrame, "offset": Offset}
+@dataclass(frozen=True)
+class Heading:
+    """Appends an object's heading about the world's vertical from its quaternion (w, x, y, z),
+    as [cos(kψ), sin(kψ)] for a k-fold symmetric footprint: a box looks the same turned by
+    π (k = 2), so its grasp yaw is a smooth function of these two, while the raw quaternion
+    flips sign and wraps, and a small network fits it late or not at all."""
+
+    quaternion: tuple[str, str, str, str]
+    """State channels of the quaternion, scalar first (cereal_qw, cereal_qx, cereal_qy, ...)."""
+    symmetry: int = 1
+    """k: how many turns within 2π leave the footprint unchanged (1 none, 2 a box)."""
+    kind = "heading"
+
+    def __post_init__(self) -> None:
+        if len(self.quaternion) != 4:
+            raise RepresentationError(
+                f"heading needs the 4 quaternion channels (w, x, y, z), got {list(self.quaternion)}"
+            )
+        if not isinstance(self.symmetry, int) or self.symmetry < 1:
+            raise RepresentationError(
+                f"heading symmetry must be an int >= 1, got {self.symmetry!r}"
+            )
+
+    def names(self) -> list[str]:
+        stem = self.quaternion[0].removesuffix("_qw")
+        return [f"{stem}_heading{self.symmetry}_cos", f"{stem}_heading{self.symmetry}_sin"]
+
+    def bind(self, state_names: list[str]) -> list[int]:
+        return _indices(state_names, list(self.quaternion), "heading")
+
+    def features(self, state: np.ndarray, index: list[int]) -> np.ndarray:
+        w, x, y, z = (state[..., i].astype(np.float64) for i in index)
+        # yaw of the rotation; unchanged when the quaternion flips sign
+        psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        k = self.symmetry
+        return np.stack([np.cos(k * psi), np.sin(k * psi)], axis=-1).astype(np.float32)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "quaternion": list(self.quaternion), "symmetry": self.symmetry}
+
+
+ObservationTransform = GoalFrame | Offset | Heading
+OBSERVATION_KINDS = {"goal_frame": GoalFrame, "offset": Offset, "heading": Heading}
 ACTION_KINDS = {"delta": DeltaActions, "increments": IncrementActions}
 
 
@@ -178,7 +223,7 @@ def _build(kinds: dict[str, type], spec: Any, what: str):
     kind = kinds.get(spec["kind"])
     if kind is None:
         raise RepresentationError(f"unknown {what} kind {spec['kind']!r}; known: {sorted(kinds)}")
-    for key in ("reference", "goal", "agent", "origin", "to"):
+    for key in ("reference", "goal", "agent", "origin", "to", "quaternion"):
         if key in fields and isinstance(fields[key], list):
             fields[key] = tuple(fields[key])
     try:
