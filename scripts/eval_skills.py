@@ -9,7 +9,7 @@ Cube packing, pack_<c>: c is not packed, the gripper is empty at its start pose,
 random subset of the other cubes is already packed. PushBarrier: open_barrier from a fresh
 scene; align_<b> with the barrier open and the other block, at random, already aligned.
 robosuite PickPlace, pick_place_<o>: o in the start bin, the arm at home, each other object in
-its own bin with probability 1/2.
+its own bin with probability 1/2 (--start full: all in the start bin, as a composed goal starts).
 
 With --chains N (cube packing), the skills instead run one after another from a fresh scene,
 all four cubes in a seeded random order, each ending on its own beliefs, the arm going home
@@ -66,11 +66,13 @@ def push_skills(start: str = "scene"):
     return skills
 
 
-def pick_place_skills():
+def pick_place_skills(start: str = "scene"):
     """pick_place_<object>: the object in the start bin, each other one in its own bin with
-    probability 1/2."""
+    probability 1/2; with `start` "full", all four in the start bin (a composed goal's start)."""
     def starts(name):
         def options(seed: int) -> dict:
+            if start == "full":
+                return {"in_bin": []}
             rng = np.random.default_rng(seed)
             return {"in_bin": [o for o in PICK_PLACE_OBJECTS if o != name and rng.random() < 0.5]}
         return options
@@ -98,12 +100,16 @@ def main() -> int:
     parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
     parser.add_argument("--perturb", metavar="KIND", help="a perturbation of the env, mid-episode")
     parser.add_argument("--perturb-at", type=int, default=40, help="steps into each episode")
-    parser.add_argument("--start", choices=["scene", "through"], default="scene",
-                        help="push_barrier align skills: start on the start side or through")
+    parser.add_argument("--start", choices=["scene", "through", "full"], default="scene",
+                        help="push_barrier align skills: start on the start side or through; "
+                        "robosuite_pick_place: full puts every object in the start bin")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env_id, skills_of, max_steps = ENVS[args.env]
-    skills = skills_of(args.start) if args.env == "push_barrier" else skills_of()
+    allowed = {"push_barrier": ("scene", "through"), "robosuite_pick_place": ("scene", "full")}
+    if args.start not in allowed.get(args.env, ("scene",)):
+        parser.error(f"--start {args.start} does not apply to --env {args.env}")
+    skills = skills_of(args.start) if args.env in allowed else skills_of()
     if args.chains:
         if args.env != "cube_packing" or args.skills or args.perturb:
             parser.error("--chains needs --env cube_packing and runs all four skills "
