@@ -4,8 +4,8 @@
 # export into models/robosuite_pick_place/ -> evaluation alone over 20 starts.
 #   bash scripts/train_robosuite_skills.sh [work_dir] [steps] [episodes] [objects] [representation]
 # episodes: per recording; three recordings (seeds 50000, 60000, 70000) are trained on together.
-# representation: shipped (the shipped skills: absolute coordinates; cereal adds its box's
-# heading, and can trains on, resumed to twice the steps), absolute (all four plain, steps as
+# representation: shipped (the shipped skills: absolute coordinates; cereal and bread add
+# their box's heading, and can trains on, resumed to twice the steps), absolute (all four plain, steps as
 # given) or offset_delta (each skill's object seen from the hand, delta hand targets, the
 # gripper command absolute); the levers' numbers are in models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
@@ -37,8 +37,9 @@ for o in $OBJECTS; do
     offset_delta) representation="representation={action: {kind: delta, reference: [eef_x, eef_y, eef_z, eef_yaw, null]}, observation: [{kind: offset, origin: [eef_x, eef_y, eef_z], to: [${o}_x, ${o}_y, ${o}_z]}]}" ;;
     *) echo "representation must be shipped, absolute or offset_delta, got $REPRESENTATION" >&2; exit 2 ;;
   esac
-  if [ "$REPRESENTATION" = shipped ] && [ "$o" = cereal ]; then  # the tall box's grasp yaw
-    representation="representation={observation: [{kind: heading, quaternion: [cereal_qw, cereal_qx, cereal_qy, cereal_qz], symmetry: 2}]}"
+  if [ "$REPRESENTATION" = shipped ] && { [ "$o" = cereal ] || [ "$o" = bread ]; }; then
+    # a box's grasp yaw repeats every pi
+    representation="representation={observation: [{kind: heading, quaternion: [${o}_qw, ${o}_qx, ${o}_qy, ${o}_qz], symmetry: 2}]}"
   fi
   datasets=$(for seed in $SEEDS; do printf '%s, ' "$W/skills_$seed/pick_place_$o"; done)
   run=(--config configs/robosuite/pick_place_skill.yaml --set "dataset=[${datasets%, }]"
