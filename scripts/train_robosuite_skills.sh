@@ -5,7 +5,8 @@
 #   bash scripts/train_robosuite_skills.sh [work_dir] [steps] [episodes] [objects] [representation]
 # episodes: per recording; three recordings (seeds 50000, 60000, 70000) are trained on together.
 # representation: shipped (the shipped skills: absolute coordinates; cereal and bread add
-# their box's heading, and can trains on, resumed to twice the steps), absolute (all four plain, steps as
+# their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
+# for 3/8 of the steps on segments that keep 12 frames past their end), absolute (all four plain, steps as
 # given) or offset_delta (each skill's object seen from the hand, delta hand targets, the
 # gripper command absolute); the levers' numbers are in models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
@@ -30,6 +31,9 @@ wait
 for seed in $SEEDS; do
   [ -d "$W/skills_$seed" ] || $P segment "$W/demos_$seed" --pddl pddl/robosuite_pick_place \
     --from-oracle --output-dir "$W/skills_$seed" --min-hold 2
+  # the same segments and the 12 frames after each (the hand rising from the released object)
+  [ -d "$W/skills_keep12_$seed" ] || $P segment "$W/demos_$seed" --pddl pddl/robosuite_pick_place \
+    --from-oracle --output-dir "$W/skills_keep12_$seed" --min-hold 2 --keep-after 12
 done
 for o in $OBJECTS; do
   case $REPRESENTATION in
@@ -49,6 +53,15 @@ for o in $OBJECTS; do
     $P train "${run[@]}" train.steps=$((2 * STEPS)) --resume
   fi
   $P export "$W/runs/pick_place_$o/last" "models/robosuite_pick_place/pick_place_$o"
+  if [ "$REPRESENTATION" = shipped ]; then
+    # fine-tuned on the segments with their kept frames: beliefs that hold once the object is in
+    kept=$(for seed in $SEEDS; do printf '%s, ' "$W/skills_keep12_$seed/pick_place_$o"; done)
+    $P train --config configs/robosuite/pick_place_skill.yaml --set "dataset=[${kept%, }]" \
+      output="$W/runs/pick_place_${o}_keep12" skill="pick_place_$o" "$representation" \
+      init="models/robosuite_pick_place/pick_place_$o" train.steps=$((3 * STEPS / 8)) \
+      train.lr=3.0e-4 train.warmup_steps=100
+    $P export "$W/runs/pick_place_${o}_keep12/last" "models/robosuite_pick_place/pick_place_$o"
+  fi
 done
 .venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \
   --seeds 20 --json models/robosuite_pick_place/eval.json

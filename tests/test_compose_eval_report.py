@@ -3,11 +3,11 @@
 from pacts_ros.compose_eval import all_goals, goal_text, report
 
 
-def row(goal, perturbed, success, perturbations=(), seen=None, replans=0):
+def row(goal, perturbed, success, perturbations=(), seen=None, replans=0, lags=()):
     return {"goal": goal, "perturbed": perturbed, "success": success, "result": "FAILED",
             "message": "no plan", "replans": replans, "seconds": 10.0,
             "goal_to_first_action_ms": 50.0, "perturbations": list(perturbations),
-            "perturbation_seen": seen, "skill_rate_hz": 20.0}
+            "perturbation_seen": seen, "skill_rate_hz": 20.0, "belief_lag_s": list(lags)}
 
 
 def test_the_goals_are_the_15_nonempty_subsets_of_four_cubes():
@@ -18,13 +18,13 @@ def test_the_goals_are_the_15_nonempty_subsets_of_four_cubes():
 
 
 def test_the_report_counts_success_and_the_perturbations_that_landed():
-    rows = [row("(packed red)", False, True), row("(packed blue)", False, False),
+    rows = [row("(packed red)", False, True, lags=[0.3]), row("(packed blue)", False, False),
             row("(and (packed red) (packed blue))", True, True, ["unpack red"], True, 1),
             row("(and (packed red) (packed green))", True, False, ["unpack red"], True, 2),
             row("(packed green)", True, True)]
     text = report(rows, seeds=1, wall_s=60.0)
-    assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 20.0 | 0 | 0 |" in text
-    assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 20.0 | 2 | 1 |" in text
+    assert "| no perturbation | 2 | 50.0% | 0.00 | 10.0 | 50 | 20.0 | 0 | 0 | 0.30 |" in text
+    assert "| with perturbation | 3 | 66.7% | 1.00 | 10.0 | 50 | 20.0 | 2 | 1 | nan |" in text
     assert "| `(packed blue)` | no | FAILED: no plan | 0 | 10.0 |" in text
 
 

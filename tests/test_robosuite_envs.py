@@ -145,6 +145,23 @@ def test_pick_place_start_options_and_knock(pick_place):
         pick_place.reset(seed=3, options={"packed": ["milk"]})
 
 
+def test_a_placement_with_objects_inside_each_other_is_drawn_again(pick_place):
+    """robosuite's own draw for seed 30003 puts milk into cereal (the first step topples milk):
+    the env draws again, deterministically, until no two objects interpenetrate."""
+    u = pick_place.unwrapped
+    obs, _ = pick_place.reset(seed=30003, options={"in_bin": []})
+    assert u.deepest_overlap() <= 0.002
+    again, _ = pick_place.reset(seed=30003, options={"in_bin": []})
+    np.testing.assert_array_equal(obs, again)
+    start = {o: u.object_position(o).copy() for o in u.objects}
+    for _ in range(15):
+        pick_place.step(u.hold_action())
+    for o in u.objects:  # settling moves an object by well under a centimetre
+        assert np.linalg.norm(u.object_position(o)[:2] - start[o][:2]) < 0.005, o
+        _, qx, qy, _ = u.object_quat(o)
+        assert 1 - 2 * (qx * qx + qy * qy) > np.cos(np.radians(10)), f"{o} tilted"  # its z up
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_pick_place_expert_puts_the_last_object_away(pick_place, seed):
     """Each seed leaves one object (a different one) for the expert: 3 starts in ~15 s."""

@@ -87,6 +87,30 @@ def test_skill_datasets_hold_the_segments(setup):
     assert tree_digest(base / "demo") == before  # the input is never modified
 
 
+def test_keep_after_extends_each_segment_past_its_end_within_the_episode(setup):
+    base, domain, ds, truth = setup
+    skills = skills_from_mapping(SKILLS, domain)
+    labelling = label_episodes(ds, domain, annotation_from_oracle(ds, domain), skills)
+    roots = write_skill_datasets(ds, domain, labelling, base / "skills_keep", skills=list(skills),
+                                 keep_after=5)
+    for skill, root in roots.items():
+        out = LeRobotDataset(root)
+        for i in range(out.num_episodes):
+            got = out.episode(i)
+            source = int(got["source.episode_index"][0, 0])
+            segment = next(s for s in labelling.segments[source] if s.skill == skill)
+            stop = min(segment.end + 1 + 5, ds.episode(source)["action"].shape[0])
+            np.testing.assert_array_equal(got["source.frame_index"][:, 0],
+                                          np.arange(segment.start, stop))
+            # the kept frames are past the skill's end: its cube stays packed in every one
+            tail = got["observation.predicates"][segment.end - segment.start:]
+            assert len(tail) > 1
+            assert tail[:, domain.index(f"(packed {skill.removeprefix('pack_')})")].all()
+    with pytest.raises(ValueError, match="keep_after must be >= 0"):
+        write_skill_datasets(ds, domain, labelling, base / "skills_bad", skills=list(skills),
+                             keep_after=-1)
+
+
 def test_labelled_copy_has_labels_and_skill_index(setup):
     base, domain, ds, truth = setup
     skills = skills_from_mapping(SKILLS, domain)

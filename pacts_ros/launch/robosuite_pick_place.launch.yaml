@@ -14,6 +14,8 @@ launch:
 # and a loaded machine. After every step the arm goes home (2 s).
 - arg: {name: skill_timeout_s, default: "40.0"}
 - arg: {name: max_step_failures, default: "3"}
+# Samples (one every 6 steps) in a row a belief must show before the planner takes it.
+- arg: {name: debounce, default: "2"}
 - group:
     unless: $(var container)
     children:
@@ -64,6 +66,7 @@ launch:
         - {name: state_source, value: $(var state_source)}
         - {name: skill_timeout_s, value: $(var skill_timeout_s)}
         - {name: max_step_failures, value: $(var max_step_failures)}
+        - {name: debounce, value: $(var debounce)}
         - {name: home_service, value: /sim_bridge/home}
         - {name: step_pause_s, value: 2.0}
 - node_container:

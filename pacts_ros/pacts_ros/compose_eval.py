@@ -51,7 +51,12 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     run = client.set_goal(goal_text(colors, env))
     perturbed_atom, pending = None, perturb
     deadline = time.monotonic() + timeout
+    # When the simulator first shows each goal atom, and when the planner's state first does.
+    sensed: dict[str, float] = {}
+    believed: dict[str, float] = {}
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
+        _note_first(sensed, client.oracle, colors, atom)
+        _note_first(believed, client.symbolic, colors, atom)
         if pending:
             # The perturbation undoes progress: a goal object as soon as both the simulator
             # and the planner take it as done.
@@ -63,7 +68,12 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
                 client.perturb(undo.format(target))
         time.sleep(0.05)
     client.go_home()
-    time.sleep(SETTLE_S)
+    settled = time.monotonic() + SETTLE_S
+    # the planner's last state and an object let go as the goal ended arrive meanwhile
+    while time.monotonic() < settled:
+        _note_first(sensed, client.oracle, colors, atom)
+        _note_first(believed, client.symbolic, colors, atom)
+        time.sleep(0.05)
     summary = run.summary()
     end = run.ended_at or time.monotonic()
     summary["skill_rate_hz"] = round(client.skill_rate_hz(run.first_action_at or end, end), 1)
@@ -75,9 +85,19 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
         run.saw_after_perturbation(perturbed_atom) if run.perturbations else None
     )
     summary["timed_out"] = run.ended_at is None
+    # < 0: the planner took the atom before the simulator showed it
+    summary["belief_lag_s"] = [round(believed[a] - sensed[a], 2)
+                               for a in sorted(believed) if a in sensed]
     if run.ended_at is None:
         client.call(client.cancel_client, Trigger.Request())
     return summary
+
+
+def _note_first(first: dict[str, float], values: dict[str, bool], colors, atom: str) -> None:
+    now = time.monotonic()
+    for c in colors:
+        if values.get(atom.format(c)):
+            first.setdefault(atom.format(c), now)
 
 
 def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing") -> str:
@@ -94,8 +114,9 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "
-        "| perturbations landed | seen and recovered |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| perturbations landed | seen and recovered "
+        "| goal atom: simulator -> planner (s, median) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for perturbed in (False, True):
         part = [r for r in rows if r["perturbed"] == perturbed]
@@ -103,6 +124,7 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
             continue
         success = np.mean([r["success"] for r in part])
         firsts = [r["goal_to_first_action_ms"] for r in part if r["goal_to_first_action_ms"]]
+        lags = [lag for r in part for lag in r.get("belief_lag_s", [])]
         lines.append(
             f"| {'with perturbation' if perturbed else 'no perturbation'} | {len(part)} | "
             f"{success:.1%} | {np.mean([r['replans'] for r in part]):.2f} | "
@@ -110,7 +132,8 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
             f"{np.median(firsts) if firsts else float('nan'):.0f} | "
             f"{np.median([r.get('skill_rate_hz', np.nan) for r in part]):.1f} | "
             f"{sum(bool(r['perturbations']) for r in part)} | "
-            f"{sum(bool(r['perturbation_seen']) and r['success'] for r in part)} |"
+            f"{sum(bool(r['perturbation_seen']) and r['success'] for r in part)} | "
+            f"{np.median(lags) if lags else float('nan'):.2f} |"
         )
     lines += ["", "| goal | perturbed | result | replans | seconds |", "|---|---|---|---|---|"]
     for r in rows:

@@ -108,6 +108,10 @@ def register_segment(subparsers) -> None:
     parser.add_argument(
         "--labelled-output", type=Path, help="also write the labelled copy with skill_index"
     )
+    parser.add_argument(
+        "--keep-after", type=int, default=0, metavar="FRAMES",
+        help="each completed segment also keeps up to FRAMES frames after its end",
+    )
     parser.set_defaults(func=_run(_segment))
 
 
@@ -211,6 +215,7 @@ def _segment(args) -> int:
         skills=list(skills),
         labels_feature=args.labels_feature,
         video=video,
+        keep_after=args.keep_after,
     )
     for skill in skills:
         segments = [s for segs in labelling.segments.values() for s in segs if s.skill == skill]

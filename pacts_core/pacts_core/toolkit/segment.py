@@ -273,13 +273,19 @@ def write_skill_datasets(
     labels_feature: str = LABELS_FEATURE,
     video: VideoEncoding | None = None,
     progress: Progress | None = None,
+    keep_after: int = 0,
 ) -> dict[str, Path]:
     """One new dataset per skill at output_dir/<skill>, one episode per segment, task = skill;
     `interruption` marks the frames an interrupted attempt keeps from its interruption on:
     their actions are the recovery's, and earlier frames could not have foreseen them, so
     training gives their actions no loss and lets only windows from within them learn them.
+    `keep_after`: a completed segment also keeps up to this many frames after its end (the
+    demonstrator moving on, its effects holding), so a skill learns what holds once it is done
+    from states past its end, which the executor sees before it stops the skill.
 
     Skills with no segment get no dataset. Returns skill -> dataset root."""
+    if keep_after < 0:
+        raise ValueError(f"keep_after must be >= 0 frames, got {keep_after}")
     output_dir = Path(output_dir)
     found = sorted(
         {s.skill for segs in labelling.segments.values() for s in segs}, key=skills.index
@@ -298,8 +304,11 @@ def write_skill_datasets(
                 continue
             source = EpisodeSource(ds, episode, keys)
             labels = labelling.labels[episode]
+            length = len(labels)
             for segment in segments:
                 stop = segment.end + 1
+                if segment.interruption is None:
+                    stop = min(stop + keep_after, length)
                 frames = np.arange(segment.start, stop)
                 first = segment.interruption if segment.interruption is not None else stop
                 extra = {

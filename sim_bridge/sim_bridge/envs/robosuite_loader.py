@@ -69,7 +69,7 @@ def make(task: str, *, camera: bool, camera_size: int, horizon: int, **task_kwar
 
 
 @contextlib.contextmanager
-def seeded_global_numpy(seed: int | None):
+def seeded_global_numpy(seed: int | list[int] | None):
     """robosuite 1.5.1's placement samplers and initial joint noise draw from numpy's global
     generator and its tasks take no seed: seed it for the block, then give back its state."""
     if seed is None:

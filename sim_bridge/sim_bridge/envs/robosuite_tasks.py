@@ -24,6 +24,10 @@ BIN1_POS = (0.0, -0.25, 0.8)
 BIN2_POS = (0.0, 0.28, 0.8)
 PLACE_REACH = 0.65  # m from the robot's base: the furthest the expert puts an object down
 DROP_STEPS = 10  # control steps the gripper is held open by a `drop` perturbation
+# robosuite's samplers space objects by a bounding radius the box meshes exceed: 5 of 100
+# full start bins begin interpenetrating and push an object away or over on the first step.
+OVERLAP_M = 0.002  # deeper than this between two objects, a placement is drawn again
+MAX_PLACEMENTS = 20
 
 
 def _yaw_of(rotation: np.ndarray) -> float:
@@ -111,11 +115,18 @@ class RobosuiteTaskEnv(gym.Env):
         super().reset(seed=seed)
         if seed is None:  # replay needs a seed; draw one from the env's generator otherwise
             seed = int(self.np_random.integers(2**31))
-        with loader.seeded_global_numpy(seed):
-            self._raw = self.suite.reset()
-        self._drop_left = 0
-        self._rest_z = {o: self._standing_height(o) for o in self.objects}
-        self._place_start(dict(options or {}))
+        for attempt in range(MAX_PLACEMENTS):  # attempt 0 is the seed's own draw
+            with loader.seeded_global_numpy(seed if attempt == 0 else [seed, attempt]):
+                self._raw = self.suite.reset()
+            self._drop_left = 0
+            self._rest_z = {o: self._standing_height(o) for o in self.objects}
+            self._place_start(dict(options or {}))
+            self.suite.sim.forward()
+            if self.deepest_overlap() <= OVERLAP_M:
+                break
+        else:
+            raise RuntimeError(f"{self.task}: no placement without overlapping objects in "
+                               f"{MAX_PLACEMENTS} draws from seed {seed}")
         self._raw = self.suite._get_observations(force_update=True)
         # Where every demonstration starts, and where home_path() brings the arm back.
         self.home_pose = np.array([*self.eef_position(), self.eef_yaw()])
@@ -201,6 +212,18 @@ class RobosuiteTaskEnv(gym.Env):
         geom_above_body = (self.suite.sim.data.geom_xpos[self._geom(name)][2]
                            - self.object_position(name)[2])
         return float(self.object_half_extents(name)[2] - geom_above_body + 0.003)
+
+    def deepest_overlap(self) -> float:
+        """How far (m) two objects interpenetrate at most, from the simulator's contacts."""
+        data, model = self.suite.sim.data, self.suite.sim.model
+        owner = {model.geom_name2id(g): o for o in self.objects
+                 for g in self._object_model(o).contact_geoms}
+        depth = 0.0
+        for contact in data.contact[:data.ncon]:
+            a, b = owner.get(contact.geom1), owner.get(contact.geom2)
+            if a is not None and b is not None and a != b:
+                depth = max(depth, -float(contact.dist))
+        return depth
 
     def grasped(self, name: str) -> bool:
         return bool(self.suite._check_grasp(gripper=self.suite.robots[0].gripper,
