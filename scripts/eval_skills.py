@@ -103,6 +103,10 @@ def main() -> int:
     parser.add_argument("--start", choices=["scene", "through", "full"], default="scene",
                         help="push_barrier align skills: start on the start side or through; "
                         "robosuite_pick_place: full puts every object in the start bin")
+    parser.add_argument("--stop-on", choices=["oracle", "beliefs"], default="oracle",
+                        help="end an episode when the oracle shows the effects, or, as the "
+                        "planner does, when the skill's own beliefs do (then the arm goes "
+                        "home, where the env has a home motion, and the oracle judges)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env_id, skills_of, max_steps = ENVS[args.env]
@@ -128,7 +132,8 @@ def main() -> int:
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))
         result = evaluate_skill(env_id, policy, effects, seeds, options,
                                 max_steps=args.max_steps or max_steps,
-                                execute_steps=args.execute_steps, perturb=perturb)
+                                execute_steps=args.execute_steps, perturb=perturb,
+                                stop_on_beliefs=args.stop_on == "beliefs")
         print(json.dumps(result), flush=True)
         results.append(result)
     if args.json:

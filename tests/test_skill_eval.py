@@ -72,6 +72,14 @@ def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():
     assert still["success_rate"] == 0.0 and np.isnan(still["mean_steps_success"])
 
 
+def test_stopping_on_beliefs_fails_a_skill_that_never_believes_it_is_done():
+    """As the planner ends a step: a skill whose world is right but whose beliefs stay silent
+    runs out its steps, although stopping on the oracle would count it a success."""
+    assert evaluate(ButtonPresser(), stop_on_beliefs=True)["success_rate"] == 1.0
+    silent = evaluate(ButtonPresser(beliefs="silent"), stop_on_beliefs=True)
+    assert silent["success_rate"] == 0.0
+
+
 class ScriptedPacker:
     """The cube-packing expert for one cube, as a skill; its beliefs are the oracle now, or
     with `blind` the oracle at its first call, forever, or with `silent` all false."""

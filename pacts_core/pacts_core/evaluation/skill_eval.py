@@ -60,11 +60,24 @@ def run_skill_episode(
     execute_steps: int = 8,
     hold: int = 2,
     perturb: tuple[int, str] | None = None,
+    stop_on_beliefs: bool = False,
 ) -> SkillEpisode:
+    """With `stop_on_beliefs`, as the planner ends a step: the skill stops when its beliefs
+    show the effects, the arm goes home (the env's `home_path`, when it has one) and the
+    oracle then judges success; a skill that believes a step early still lets go in place."""
     obs, _ = env.reset(seed=seed, options=reset_options)
-    return run_skill_from(
-        env, obs, policy, effects, seed, max_steps, execute_steps, hold, perturb=perturb
+    episode = run_skill_from(
+        env, obs, policy, effects, seed, max_steps, execute_steps, hold,
+        stop_on_beliefs=stop_on_beliefs, perturb=perturb,
     )
+    targets = effect_targets(env, effects)
+    believed = len(episode.beliefs) >= hold and all(
+        effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:])
+    if stop_on_beliefs and believed and hasattr(env.unwrapped, "home_path"):
+        for action in env.unwrapped.home_path():
+            _, _, _, _, info = env.step(action)
+        episode.success = effects_hold(info["predicates"], targets)
+    return episode
 
 
 def run_skill_from(
