@@ -74,10 +74,15 @@ def run_skill_episode(
     believed = len(episode.beliefs) >= hold and all(
         effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:])
     if stop_on_beliefs and believed and hasattr(env.unwrapped, "home_path"):
-        for action in env.unwrapped.home_path():
-            _, _, _, _, info = env.step(action)
-        episode.success = effects_hold(info["predicates"], targets)
+        episode.success = effects_hold(go_home(env)[1]["predicates"], targets)
     return episode
+
+
+def go_home(env: gym.Env):
+    """Runs the env's `home_path` (the planner's move after every step); the last (obs, info)."""
+    for action in env.unwrapped.home_path():
+        obs, _, _, _, info = env.step(action)
+    return obs, info
 
 
 def run_skill_from(
@@ -247,8 +252,7 @@ def run_skill_chain(
             run_skill_from(env, obs, policies[skill], effects[skill],
                            seed * 1_000 + i * 10 + attempt, stop_on_beliefs=True,
                            **episode_kwargs)
-            for action in env.unwrapped.home_path():
-                obs, _, _, _, info = env.step(action)
+            obs, info = go_home(env)
             attempts[skill] = attempt
             if success := effects_hold(info["predicates"], effect_targets(env, effects[skill])):
                 break
