@@ -11,10 +11,12 @@ scene; align_<b> with the barrier open and the other block, at random, already a
 robosuite PickPlace, pick_place_<o>: o in the start bin, the arm at home, each other object in
 its own bin with probability 1/2 (--start full: all in the start bin, as a composed goal starts).
 
-With --chains N (cube packing), the skills instead run one after another from a fresh scene,
-all four cubes in a seeded random order, each ending on its own beliefs, the arm going home
-after every attempt and a failed skill retried up to 3 times, as the planner does:
-composition offline, without ROS.
+With --chains N, the skills instead run one after another from a fresh scene (seeds
+--first-seed, +1, ...), each ending on its own beliefs, the arm going home after every attempt
+and a failed skill retried up to 3 times, as the planner does: composition offline, without
+ROS. Cube packing: all four cubes in a seeded random order. robosuite PickPlace: compose-eval's
+15 goals in turn, each skill order the planner's; --first-seed 1 --chains 15 meets the scenes
+of compose-eval's goals without a perturbation (the bridge draws seed k for the k-th goal).
 
 With --perturb KIND --perturb-at STEP, the perturbation is applied STEP steps into every episode
 and the report says in how many it landed, in how many the skill's beliefs still held the old
@@ -27,6 +29,7 @@ mid-chunk, and the rest of that chunk's beliefs are stale.
 import argparse
 import json
 from functools import partial
+from itertools import combinations
 from pathlib import Path
 
 import gymnasium as gym
@@ -107,17 +110,23 @@ def main() -> int:
                         help="end an episode when the oracle shows the effects, or, as the "
                         "planner does, when the skill's own beliefs do (then the arm goes "
                         "home, where the env has a home motion, and the oracle judges)")
+    parser.add_argument("--hold", type=int, default=2,
+                        help="steps the effects must hold to end an episode; beliefs are scored "
+                        "up to there (over the graph the planner takes an effect about 9 steps "
+                        "after the simulator, so --hold 10 scores the window it reads)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
+    if args.hold < 1:
+        parser.error(f"--hold must be >= 1 step, got {args.hold}")
     env_id, skills_of, max_steps = ENVS[args.env]
     allowed = {"push_barrier": ("scene", "through"), "robosuite_pick_place": ("scene", "full")}
     if args.start not in allowed.get(args.env, ("scene",)):
         parser.error(f"--start {args.start} does not apply to --env {args.env}")
     skills = skills_of(args.start) if args.env in allowed else skills_of()
     if args.chains:
-        if args.env != "cube_packing" or args.skills or args.perturb:
-            parser.error("--chains needs --env cube_packing and runs all four skills "
-                         "(no --skills, no --perturb)")
+        if args.env not in CHAIN_ORDERS or args.skills or args.perturb or args.start != "scene":
+            parser.error(f"--chains needs --env {' or '.join(CHAIN_ORDERS)} and runs all the "
+                         "skills from a fresh scene (no --skills, --perturb or --start)")
         return eval_chains(args, env_id, skills, max_steps)
     if args.perturb and args.perturb_at < 1:
         parser.error(f"--perturb-at must be >= 1 step, got {args.perturb_at}")
@@ -133,7 +142,7 @@ def main() -> int:
         result = evaluate_skill(env_id, policy, effects, seeds, options,
                                 max_steps=args.max_steps or max_steps,
                                 execute_steps=args.execute_steps, perturb=perturb,
-                                stop_on_beliefs=args.stop_on == "beliefs")
+                                hold=args.hold, stop_on_beliefs=args.stop_on == "beliefs")
         print(json.dumps(result), flush=True)
         results.append(result)
     if args.json:
@@ -141,13 +150,29 @@ def main() -> int:
     return 0
 
 
+def cube_chain(index: int, seed: int) -> list[str]:
+    """All four pack skills in a seeded random order."""
+    return [f"pack_{COLORS[i]}" for i in np.random.default_rng(seed).permutation(4)]
+
+
+def pick_place_chain(index: int, seed: int) -> list[str]:
+    """compose-eval's goal `index` (mod 15: every non-empty subset of the objects), its skills
+    in the order the planner runs them (the goal's)."""
+    goals = [c for n in range(1, 5) for c in combinations(PICK_PLACE_OBJECTS, n)]
+    return [f"pick_place_{o}" for o in goals[index % len(goals)]]
+
+
+CHAIN_ORDERS = {"cube_packing": cube_chain, "robosuite_pick_place": pick_place_chain}
+
+
 def eval_chains(args, env_id: str, skills: dict, max_steps: int) -> int:
     policies = {s: load_policy(args.models / s, compile="trace") for s in skills}
     effects = {s: skills[s][0] for s in skills}
     env = gym.make(env_id)
     chains = []
-    for seed in tqdm(range(args.first_seed, args.first_seed + args.chains), desc="chains"):
-        order = [f"pack_{COLORS[i]}" for i in np.random.default_rng(seed).permutation(4)]
+    seeds = range(args.first_seed, args.first_seed + args.chains)
+    for index, seed in enumerate(tqdm(seeds, desc="chains")):
+        order = CHAIN_ORDERS[args.env](index, seed)
         chains.append(run_skill_chain(env, policies, effects, order, seed,
                                       max_steps=args.max_steps or max_steps,
                                       execute_steps=args.execute_steps))

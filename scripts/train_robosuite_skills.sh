@@ -6,7 +6,8 @@
 # episodes: per recording; three recordings (seeds 50000, 60000, 70000) are trained on together.
 # representation: shipped (the shipped skills: absolute coordinates; cereal and bread add
 # their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
-# for 3/8 of the steps on segments that keep 12 frames past their end), absolute (all four plain, steps as
+# for 3/8 of the steps on segments that keep 12 frames past their end, then bread and can
+# once more with the expert's demonstrations of that object alone from a full start bin added), absolute (all four plain, steps as
 # given) or offset_delta (each skill's object seen from the hand, delta hand targets, the
 # gripper command absolute); the levers' numbers are in models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
@@ -20,6 +21,9 @@ EPISODES=${3:-120}
 OBJECTS=${4:-milk bread cereal can}
 REPRESENTATION=${5:-shipped}
 SEEDS="50000 60000 70000"
+# the objects whose skills gained from demonstrations of them alone in a full start bin (milk's
+# and cereal's did not: MODEL_CARD.md), and the seed of each recording
+declare -A CLUTTER_SEED=([bread]=80000 [can]=90000)
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
 for seed in $SEEDS; do  # two recorders at a time (one per core)
@@ -28,6 +32,23 @@ for seed in $SEEDS; do  # two recorders at a time (one per core)
   if [ "$seed" = 60000 ]; then wait; fi
 done
 wait
+if [ "$REPRESENTATION" = shipped ]; then
+  # each object alone from a full start bin (the tall ones still standing around a short one):
+  # the scene a composed goal's first skill meets, a quarter of the random-order episodes
+  i=0
+  for o in $OBJECTS; do
+    [ -n "${CLUTTER_SEED[$o]:-}" ] || continue
+    [ -d "$W/clutter_$o" ] || $P record-demos --env robosuite_pick_place --out "$W/clutter_$o" \
+      --episodes 100 --seed "${CLUTTER_SEED[$o]}" --recorder-arg "handle=[$o]" &
+    i=$((i + 1)); if [ $((i % 2)) = 0 ]; then wait; fi
+  done
+  wait
+  for o in $OBJECTS; do
+    [ -n "${CLUTTER_SEED[$o]:-}" ] || continue
+    [ -d "$W/clutter_keep12_$o" ] || $P segment "$W/clutter_$o" --pddl pddl/robosuite_pick_place \
+      --from-oracle --output-dir "$W/clutter_keep12_$o" --min-hold 2 --keep-after 12
+  done
+fi
 for seed in $SEEDS; do
   [ -d "$W/skills_$seed" ] || $P segment "$W/demos_$seed" --pddl pddl/robosuite_pick_place \
     --from-oracle --output-dir "$W/skills_$seed" --min-hold 2
@@ -62,6 +83,18 @@ for o in $OBJECTS; do
       train.lr=3.0e-4 train.warmup_steps=100
     $P export "$W/runs/pick_place_${o}_keep12/last" "models/robosuite_pick_place/pick_place_$o"
   fi
+  if [ "$REPRESENTATION" = shipped ] && [ -n "${CLUTTER_SEED[$o]:-}" ]; then
+    # once more, with the object's own full-start-bin demonstrations among those segments
+    $P train --config configs/robosuite/pick_place_skill.yaml \
+      --set "dataset=[${kept}$W/clutter_keep12_$o/pick_place_$o]" \
+      output="$W/runs/pick_place_${o}_clutter" skill="pick_place_$o" "$representation" \
+      init="models/robosuite_pick_place/pick_place_$o" train.steps=$((3 * STEPS / 8)) \
+      train.lr=3.0e-4 train.warmup_steps=100
+    $P export "$W/runs/pick_place_${o}_clutter/last" "models/robosuite_pick_place/pick_place_$o"
+  fi
 done
 .venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \
   --seeds 20 --json models/robosuite_pick_place/eval.json
+# the same starts, beliefs scored over the 10 steps after completion (what the planner reads)
+.venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \
+  --seeds 20 --hold 10 --json models/robosuite_pick_place/eval_hold10.json

@@ -1,6 +1,7 @@
 """The robosuite bridge envs (Panda on OSC_POSE): quiet import, replayable seeds, the oracles on
 constructed states, the perturbations, the scripted experts and the recorder."""
 
+import json
 import os
 import subprocess
 import sys
@@ -179,6 +180,19 @@ def test_pick_place_expert_puts_the_last_object_away(pick_place, seed):
     assert all(truth(pick_place)[f"(in_bin {o})"] for o in u.objects), truth(pick_place)
 
 
+def test_an_expert_demonstration_can_handle_one_object_among_the_others(pick_place, tmp_path):
+    """`handle`: the can alone from a full start bin (the clutter a short object's skill meets
+    first in a composed goal); the others stay in the start bin. ~5 s."""
+    u = pick_place.unwrapped
+    frames = demonstration(pick_place, RobosuiteExpert(seed=3), seed=3, handle=["can"])
+    assert frames is not None
+    last = dict(zip(u.predicate_names, frames["observation.oracle_predicates"][-1], strict=True))
+    assert [o for o in u.objects if last[f"(in_bin {o})"]] == ["can"]
+    assert not truth(pick_place)["(grasped can)"] and truth(pick_place)["(gripper_empty)"]
+    assert pacts(["record-demos", "--env", "robosuite_pick_place", "--out", str(tmp_path / "d"),
+                  "--episodes", "1", "--recorder-arg", "handle=can"]) == 2
+
+
 def test_grasp_yaw_closes_across_the_short_side():
     # A box long along world y: the fingers must close along x, i.e. yaw +-pi/2.
     yaw = grasp_yaw(np.array([0.015, 0.05, 0.07]), 0.0, current_yaw=1.0)
@@ -281,3 +295,20 @@ def test_a_shipped_pick_place_skill_reaches_for_its_object(pick_place, obj):
             history.append(obs)
     end = np.linalg.norm(u.object_position(obj) - obs[:3])
     assert start > 0.15 and end < 0.5 * start, f"{start:.3f} m -> {end:.3f} m"
+
+
+def test_eval_skills_chains_run_compose_evals_goals_offline(tmp_path):
+    """`scripts/eval_skills.py --chains` on PickPlace: chain k is compose-eval's goal k, in the
+    planner's order, from scene first_seed + k; here goal 1, milk alone (~25 s)."""
+    out = tmp_path / "chains.json"
+    script = ["scripts/eval_skills.py", "--env", "robosuite_pick_place",
+              "models/robosuite_pick_place"]
+    run = subprocess.run([sys.executable, "-P", *script, "--chains", "1", "--first-seed", "1",
+                          "--json", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    chain = json.loads(out.read_text())["chains"][0]
+    assert chain["seed"] == 1 and chain["order"] == ["pick_place_milk"]
+    assert list(chain["attempts"]) == ["pick_place_milk"]
+    refused = subprocess.run([sys.executable, "-P", *script, "--chains", "1", "--start", "full"],
+                             capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "--chains needs" in refused.stderr

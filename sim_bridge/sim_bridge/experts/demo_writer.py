@@ -38,13 +38,16 @@ class GripperRamp:
 
 
 def expert_episode(env, expert, *, seed: int, predicate_key: str, options: dict | None = None,
-                   executed: Callable[[np.ndarray], np.ndarray] | None = None
+                   executed: Callable[[np.ndarray], np.ndarray] | None = None,
+                   plan: dict | None = None,
+                   succeeded: Callable[[dict], bool] | None = None,
                    ) -> dict[str, np.ndarray] | None:
     """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
     action from it; the env executes `executed(action)`, default the action itself), or None
-    when it does not succeed within the time limit."""
+    when it does not succeed within the time limit. `plan`: keyword arguments of the expert's
+    reset; `succeeded(info)` judges the last step (default: the env's `success`)."""
     obs, info = env.reset(seed=seed, options=options)
-    expert.reset(env)
+    expert.reset(env, **(plan or {}))
     columns: dict[str, list] = {"observation.state": [], "action": [], predicate_key: []}
     pixels = isinstance(obs, dict)
     if pixels:
@@ -61,7 +64,7 @@ def expert_episode(env, expert, *, seed: int, predicate_key: str, options: dict 
         obs, _, _, truncated, info = env.step(action if executed is None else executed(action))
         if truncated:
             return None
-    if not info["success"] or not columns["action"]:
+    if not (info["success"] if succeeded is None else succeeded(info)) or not columns["action"]:
         return None
     return {key: np.stack(values) for key, values in columns.items()}
 

@@ -225,26 +225,37 @@ class RobosuiteExpert(GripperRamp):
             previous = opening
 
 
-def demonstration(env, expert: RobosuiteExpert, *, seed: int,
-                  options: dict | None = None) -> dict[str, np.ndarray] | None:
-    """One expert episode as LeRobot columns, or None when it does not finish the task."""
-    return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options)
+def demonstration(env, expert: RobosuiteExpert, *, seed: int, options: dict | None = None,
+                  handle: list[str] | None = None) -> dict[str, np.ndarray] | None:
+    """One expert episode as LeRobot columns, or None when it does not finish the task; with
+    `handle`, the expert moves only those objects, in that order, and the episode counts when
+    they are all in place (the others stay where the start put them)."""
+    if not handle:
+        return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY,
+                              options=options)
+    return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options,
+                          plan={"order": list(handle)},
+                          succeeded=lambda info: all(env.unwrapped.placed(o) for o in handle))
 
 
 def _record(env_id: str, name: str, task: str):
     def record(out, episodes: int, seed: int, camera: bool, *, expert: dict | None = None,
-               env_kwargs: dict | None = None) -> Path:
+               env_kwargs: dict | None = None, handle: list[str] | None = None) -> Path:
+        if handle is not None and (isinstance(handle, str) or not handle):
+            raise ValueError(f"handle must be a non-empty list of objects, got {handle!r}")
         policy = RobosuiteExpert(seed=seed, config=RobosuiteExpertConfig(**(expert or {})))
         return write_demos(
             out, env_id=env_id, name=name, task=task, episodes=episodes, seed=seed,
             camera=camera, features=lambda u: demo_features(u, PREDICATE_KEY, camera),
-            episode=lambda env, s: demonstration(env, policy, seed=s), env_kwargs=env_kwargs,
+            episode=lambda env, s: demonstration(env, policy, seed=s, handle=handle),
+            env_kwargs=env_kwargs,
         )
 
     record.__doc__ = (
         f"Write `episodes` successful {task!r} demonstrations of {env_id} as a LeRobot v3 "
         "dataset at `out` (attempt k: seed `seed + k`; failures skipped). `expert` holds "
-        "RobosuiteExpertConfig fields; `env_kwargs` go to gym.make."
+        "RobosuiteExpertConfig fields; `env_kwargs` go to gym.make; `handle`: only these "
+        "objects are moved, in this order (e.g. one short object among tall ones)."
     )
     return record
 
