@@ -12,7 +12,12 @@ import pytest
 from pacts_core.cli import main as pacts
 from pacts_core.data.lerobot import LeRobotDataset
 from sim_bridge.bridge import SimBridge
-from sim_bridge.experts.robosuite_tasks import RobosuiteExpert, demonstration, grasp_yaw
+from sim_bridge.experts.robosuite_tasks import (
+    RobosuiteExpert,
+    clear_yaw,
+    demonstration,
+    grasp_yaw,
+)
 
 
 @pytest.fixture(scope="module")
@@ -200,6 +205,17 @@ def test_grasp_yaw_closes_across_the_short_side():
     finger_axis = np.array([-np.sin(yaw), np.cos(yaw)])
     assert abs(finger_axis @ [1.0, 0.0]) > 0.999
     assert grasp_yaw(np.array([0.025, 0.025, 0.04]), 0.7, current_yaw=0.2) == 0.2  # round
+
+
+def test_clear_yaw_turns_the_open_fingers_away_from_a_neighbour():
+    # A neighbour 8 cm along +y: fingers along y (yaw 0) would reach within 3 cm of its side.
+    yaw = clear_yaw(np.zeros(2), [(np.array([0.0, 0.08]), 0.03)], 0.05, current_yaw=0.0)
+    finger_axis = np.array([-np.sin(yaw), np.cos(yaw)])
+    assert abs(finger_axis @ [1.0, 0.0]) > 0.95  # across x, away from it
+    assert clear_yaw(np.zeros(2), [], 0.05, current_yaw=0.3) == 0.3
+    # Neighbours on both axes at equal distance: all yaws near equal, so the current one stays.
+    ring = [(0.2 * np.array([np.cos(a), np.sin(a)]), 0.01) for a in np.linspace(0, 2 * np.pi, 64)]
+    assert abs(clear_yaw(np.zeros(2), ring, 0.05, current_yaw=0.0)) < 0.25
 
 
 def test_the_bridge_holds_and_runs_chunks_on_robosuite():

@@ -42,6 +42,8 @@ class RobosuiteExpertConfig:
     finger_timeout_steps: int = 20  # steps to wait at most for the fingers to stop
     max_attempts: int = 3  # grasp retries per object
     order: str = "tallest_first"  # "tallest_first" or "random": the order objects are handled in
+    clear_neighbours: bool = False  # round or square objects: open fingers turned from the others
+    finger_reach: float = 0.05  # m from the grasp centre to an open fingertip, along the fingers
 
     def __post_init__(self):
         for key in ("max_speed", "max_accel", "yaw_rate", "command_rate", "position_tolerance",
@@ -52,6 +54,27 @@ class RobosuiteExpertConfig:
             raise ValueError("settle_steps and move_timeout_steps must be >= 0")
         if self.order not in ("tallest_first", "random"):
             raise ValueError(f"order must be 'tallest_first' or 'random', got {self.order!r}")
+
+
+def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], reach: float,
+              current_yaw: float, steps: int = 16) -> float:
+    """Of hand yaws in [-YAW_LIMIT + 0.1, YAW_LIMIT - 0.1], the one whose open fingertips
+    (`reach` either side of `center`, along (-sin yaw, cos yaw)) keep farthest from the
+    neighbours' footprints ((xy, radius) each); within 1 cm of the best, the nearest to
+    `current_yaw`."""
+    if not neighbours:
+        return float(current_yaw)
+    limit = YAW_LIMIT - 0.1
+    yaws = np.linspace(-limit, limit, steps)
+
+    def clearance(yaw: float) -> float:
+        axis = np.array([-np.sin(yaw), np.cos(yaw)])
+        tips = [center + reach * axis, center - reach * axis]
+        return min(float(np.linalg.norm(t - xy)) - r for t in tips for xy, r in neighbours)
+
+    scores = np.array([clearance(y) for y in yaws])
+    near_best = yaws[scores >= scores.max() - 0.01]
+    return float(min(near_best, key=lambda y: abs(y - current_yaw)))
 
 
 def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -> float:
@@ -127,6 +150,12 @@ class RobosuiteExpert(GripperRamp):
         return float(max(center, self._top(name) - cfg.grasp_below_top,
                          self._bottom(name) + cfg.min_grasp_height))
 
+    def _neighbours(self, name: str) -> list[tuple[np.ndarray, float]]:
+        """(xy, footprint radius) of every other object still in the start bin."""
+        env = self.env
+        return [(env.object_position(o)[:2], float(np.linalg.norm(env.object_half_extents(o)[:2])))
+                for o in env.pending_objects() if o != name]
+
     def _action(self) -> np.ndarray:
         return np.array([*self._target, self._yaw, self._command], dtype=np.float32)
 
@@ -152,7 +181,11 @@ class RobosuiteExpert(GripperRamp):
         cfg, env = self.config, self.env
         yield from self._ramp_command(0.0)
         yield from self._move(lambda: self._with_z(self._target, travel_z))
-        yaw = grasp_yaw(env.object_half_extents(name), env.object_footprint_yaw(name), self._yaw)
+        extents = env.object_half_extents(name)
+        yaw = grasp_yaw(extents, env.object_footprint_yaw(name), self._yaw)
+        if cfg.clear_neighbours and abs(extents[0] - extents[1]) < 0.002:
+            yaw = clear_yaw(env.object_position(name)[:2], self._neighbours(name),
+                            cfg.finger_reach, self._yaw)
         yield from self._move(lambda: self._with_z(env.object_position(name), travel_z), yaw=yaw)
         grasp_z = self._grasp_height(name)
         yield from self._move(lambda: self._with_z(env.object_position(name), grasp_z), yaw=yaw)
