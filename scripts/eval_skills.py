@@ -29,13 +29,13 @@ mid-chunk, and the rest of that chunk's beliefs are stale.
 import argparse
 import json
 from functools import partial
-from itertools import combinations
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
 from pacts_core.inference import load_policy
+from pacts_ros.compose_eval import all_goals
 from sim_bridge.envs.push_barrier import align_start_options, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
@@ -158,7 +158,7 @@ def cube_chain(index: int, seed: int) -> list[str]:
 def pick_place_chain(index: int, seed: int) -> list[str]:
     """compose-eval's goal `index` (mod 15: every non-empty subset of the objects), its skills
     in the order the planner runs them (the goal's)."""
-    goals = [c for n in range(1, 5) for c in combinations(PICK_PLACE_OBJECTS, n)]
+    goals = all_goals("robosuite_pick_place")
     return [f"pick_place_{o}" for o in goals[index % len(goals)]]
 
 

@@ -7,9 +7,10 @@
 # representation: shipped (the shipped skills: absolute coordinates; cereal and bread add
 # their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
 # for 3/8 of the steps on segments that keep 12 frames past their end, then bread and can
-# once more with the expert's demonstrations of that object alone from a full start bin added), absolute (all four plain, steps as
-# given) or offset_delta (each skill's object seen from the hand, delta hand targets, the
-# gripper command absolute); the levers' numbers are in models/.../MODEL_CARD.md.
+# once more with the expert's demonstrations of that object alone from a full start bin
+# added), absolute (all four plain, steps as given) or offset_delta (each skill's object seen
+# from the hand, delta hand targets, the gripper command absolute); the levers' numbers are in
+# models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
 # first, which never leaves a short object's skill a scene with tall ones still to move).
 set -euo pipefail
@@ -26,6 +27,15 @@ SEEDS="50000 60000 70000"
 declare -A CLUTTER_SEED=([bread]=80000 [can]=90000)
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
+# fine_tune OBJECT RUN_NAME DATASETS REPRESENTATION: 3/8 of the steps from the exported skill,
+# lr 3e-4, then exported over it
+fine_tune() {
+  $P train --config configs/robosuite/pick_place_skill.yaml --set "dataset=[$3]" \
+    output="$W/runs/$2" skill="pick_place_$1" "$4" \
+    init="models/robosuite_pick_place/pick_place_$1" train.steps=$((3 * STEPS / 8)) \
+    train.lr=3.0e-4 train.warmup_steps=100
+  $P export "$W/runs/$2/last" "models/robosuite_pick_place/pick_place_$1"
+}
 for seed in $SEEDS; do  # two recorders at a time (one per core)
   [ -d "$W/demos_$seed" ] || $P record-demos --env robosuite_pick_place --out "$W/demos_$seed" \
     --episodes "$EPISODES" --seed "$seed" --expert-arg order=random &
@@ -77,20 +87,12 @@ for o in $OBJECTS; do
   if [ "$REPRESENTATION" = shipped ]; then
     # fine-tuned on the segments with their kept frames: beliefs that hold once the object is in
     kept=$(for seed in $SEEDS; do printf '%s, ' "$W/skills_keep12_$seed/pick_place_$o"; done)
-    $P train --config configs/robosuite/pick_place_skill.yaml --set "dataset=[${kept%, }]" \
-      output="$W/runs/pick_place_${o}_keep12" skill="pick_place_$o" "$representation" \
-      init="models/robosuite_pick_place/pick_place_$o" train.steps=$((3 * STEPS / 8)) \
-      train.lr=3.0e-4 train.warmup_steps=100
-    $P export "$W/runs/pick_place_${o}_keep12/last" "models/robosuite_pick_place/pick_place_$o"
-  fi
-  if [ "$REPRESENTATION" = shipped ] && [ -n "${CLUTTER_SEED[$o]:-}" ]; then
-    # once more, with the object's own full-start-bin demonstrations among those segments
-    $P train --config configs/robosuite/pick_place_skill.yaml \
-      --set "dataset=[${kept}$W/clutter_keep12_$o/pick_place_$o]" \
-      output="$W/runs/pick_place_${o}_clutter" skill="pick_place_$o" "$representation" \
-      init="models/robosuite_pick_place/pick_place_$o" train.steps=$((3 * STEPS / 8)) \
-      train.lr=3.0e-4 train.warmup_steps=100
-    $P export "$W/runs/pick_place_${o}_clutter/last" "models/robosuite_pick_place/pick_place_$o"
+    fine_tune "$o" "pick_place_${o}_keep12" "${kept%, }" "$representation"
+    if [ -n "${CLUTTER_SEED[$o]:-}" ]; then
+      # once more, with the object's own full-start-bin demonstrations among those segments
+      fine_tune "$o" "pick_place_${o}_clutter" "${kept}$W/clutter_keep12_$o/pick_place_$o" \
+        "$representation"
+    fi
   fi
 done
 .venv/bin/python -P scripts/eval_skills.py --env robosuite_pick_place models/robosuite_pick_place \

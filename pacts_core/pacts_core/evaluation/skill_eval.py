@@ -70,10 +70,11 @@ def run_skill_episode(
         env, obs, policy, effects, seed, max_steps, execute_steps, hold,
         stop_on_beliefs=stop_on_beliefs, perturb=perturb,
     )
+    if not (stop_on_beliefs and hasattr(env.unwrapped, "home_path")):
+        return episode
     targets = effect_targets(env, effects)
-    believed = len(episode.beliefs) >= hold and all(
-        effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:])
-    if stop_on_beliefs and believed and hasattr(env.unwrapped, "home_path"):
+    if len(episode.beliefs) >= hold and all(
+            effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:]):
         episode.success = effects_hold(go_home(env)[1]["predicates"], targets)
     return episode
 

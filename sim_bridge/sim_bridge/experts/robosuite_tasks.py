@@ -77,12 +77,17 @@ def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], re
     return float(min(near_best, key=lambda y: abs(y - current_yaw)))
 
 
+def any_yaw_grips(half_extents: np.ndarray) -> bool:
+    """A round or square footprint: the fingers close across it at any yaw."""
+    return abs(half_extents[0] - half_extents[1]) < 0.002
+
+
 def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -> float:
     """The hand yaw that closes the fingers across the object's short horizontal side, of the
     two equivalent ones (a grasp repeats every pi) the one nearest `current_yaw`; a round or
     square footprint keeps `current_yaw`."""
     hx, hy = half_extents[:2]
-    if abs(hx - hy) < 0.002:
+    if any_yaw_grips(half_extents):
         return float(current_yaw)
     short = object_yaw if hx < hy else object_yaw + np.pi / 2
     # The fingers close along the hand's x axis, (-sin yaw, cos yaw) in the world.
@@ -183,7 +188,7 @@ class RobosuiteExpert(GripperRamp):
         yield from self._move(lambda: self._with_z(self._target, travel_z))
         extents = env.object_half_extents(name)
         yaw = grasp_yaw(extents, env.object_footprint_yaw(name), self._yaw)
-        if cfg.clear_neighbours and abs(extents[0] - extents[1]) < 0.002:
+        if cfg.clear_neighbours and any_yaw_grips(extents):
             yaw = clear_yaw(env.object_position(name)[:2], self._neighbours(name),
                             cfg.finger_reach, self._yaw)
         yield from self._move(lambda: self._with_z(env.object_position(name), travel_z), yaw=yaw)
@@ -263,12 +268,11 @@ def demonstration(env, expert: RobosuiteExpert, *, seed: int, options: dict | No
     """One expert episode as LeRobot columns, or None when it does not finish the task; with
     `handle`, the expert moves only those objects, in that order, and the episode counts when
     they are all in place (the others stay where the start put them)."""
-    if not handle:
-        return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY,
-                              options=options)
-    return expert_episode(env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options,
-                          plan={"order": list(handle)},
-                          succeeded=lambda info: all(env.unwrapped.placed(o) for o in handle))
+    return expert_episode(
+        env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options,
+        plan={"order": list(handle)} if handle else None,
+        succeeded=(lambda info: all(env.unwrapped.placed(o) for o in handle)) if handle else None,
+    )
 
 
 def _record(env_id: str, name: str, task: str):
