@@ -42,12 +42,15 @@ class RobosuiteExpertConfig:
     finger_timeout_steps: int = 20  # steps to wait at most for the fingers to stop
     max_attempts: int = 3  # grasp retries per object
     order: str = "tallest_first"  # "tallest_first" or "random": the order objects are handled in
-    clear_neighbours: bool = False  # round or square objects: open fingers turned from the others
+    clear_neighbours: bool = False  # grasp at the yaw whose open fingers stay farthest from others
     finger_reach: float = 0.05  # m from the grasp centre to an open fingertip, along the fingers
+    finger_clearance: float = 0.03  # m from every neighbour: open fingertips clear enough
+    max_grasp_width: float = 0.05  # m: a side narrower than this may be grasped across (open: 8 cm)
 
     def __post_init__(self):
         for key in ("max_speed", "max_accel", "yaw_rate", "command_rate", "position_tolerance",
-                    "yaw_tolerance", "max_attempts", "travel_clearance", "carry_clearance"):
+                    "yaw_tolerance", "max_attempts", "travel_clearance", "carry_clearance",
+                    "finger_reach", "finger_clearance", "max_grasp_width"):
             if getattr(self, key) <= 0:
                 raise ValueError(f"{key} must be positive, got {getattr(self, key)}")
         if self.settle_steps < 0 or self.move_timeout_steps < 0:
@@ -56,25 +59,11 @@ class RobosuiteExpertConfig:
             raise ValueError(f"order must be 'tallest_first' or 'random', got {self.order!r}")
 
 
-def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], reach: float,
-              current_yaw: float, steps: int = 16) -> float:
-    """Of hand yaws in [-YAW_LIMIT + 0.1, YAW_LIMIT - 0.1], the one whose open fingertips
-    (`reach` either side of `center`, along (-sin yaw, cos yaw)) keep farthest from the
-    neighbours' footprints ((xy, radius) each); within 1 cm of the best, the nearest to
-    `current_yaw`."""
-    if not neighbours:
-        return float(current_yaw)
-    limit = YAW_LIMIT - 0.1
-    yaws = np.linspace(-limit, limit, steps)
-
-    def clearance(yaw: float) -> float:
-        axis = np.array([-np.sin(yaw), np.cos(yaw)])
-        tips = [center + reach * axis, center - reach * axis]
-        return min(float(np.linalg.norm(t - xy)) - r for t in tips for xy, r in neighbours)
-
-    scores = np.array([clearance(y) for y in yaws])
-    near_best = yaws[scores >= scores.max() - 0.01]
-    return float(min(near_best, key=lambda y: abs(y - current_yaw)))
+def closing_yaws(axis: float) -> list[float]:
+    """The hand yaws within the limit whose fingers close along the world direction `axis`."""
+    # The fingers close along the hand's x axis, (-sin yaw, cos yaw) in the world.
+    yaw = np.arctan2(-np.cos(axis), np.sin(axis))
+    return [c for c in (yaw + k * np.pi for k in (-2, -1, 0, 1, 2)) if abs(c) <= YAW_LIMIT - 0.1]
 
 
 def any_yaw_grips(half_extents: np.ndarray) -> bool:
@@ -90,11 +79,40 @@ def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -
     if any_yaw_grips(half_extents):
         return float(current_yaw)
     short = object_yaw if hx < hy else object_yaw + np.pi / 2
-    # The fingers close along the hand's x axis, (-sin yaw, cos yaw) in the world.
-    yaw = np.arctan2(-np.cos(short), np.sin(short))
-    candidates = [yaw + k * np.pi for k in (-2, -1, 0, 1, 2)]
-    candidates = [c for c in candidates if abs(c) <= YAW_LIMIT - 0.1]
-    return float(min(candidates, key=lambda c: abs(c - current_yaw)))
+    return float(min(closing_yaws(short), key=lambda c: abs(c - current_yaw)))
+
+
+def grasp_yaws(half_extents: np.ndarray, object_yaw: float, max_width: float,
+               steps: int = 16) -> list[float]:
+    """Every hand yaw the fingers can grasp the object at: `steps` across the yaw range for a
+    round or square footprint, else those closing across its short side and, where it is
+    narrower than `max_width`, its long side."""
+    if any_yaw_grips(half_extents):
+        return list(np.linspace(-YAW_LIMIT + 0.1, YAW_LIMIT - 0.1, steps))
+    hx, hy = half_extents[:2]
+    sides = sorted([(hx, object_yaw), (hy, object_yaw + np.pi / 2)])
+    axes = [sides[0][1]] + [a for h, a in sides[1:] if 2 * h < max_width]
+    return [y for a in axes for y in closing_yaws(a)]
+
+
+def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], reach: float,
+              preferred_yaw: float, yaws: list[float], enough: float = 0.03) -> float:
+    """Of the hand yaws `yaws`, the one whose open fingertips (`reach` either side of
+    `center`, along (-sin yaw, cos yaw)) keep farthest from the neighbours' footprints
+    ((xy, radius) each), a clearance of `enough` counting as any larger one; within 1 cm of
+    the best, the nearest to `preferred_yaw`."""
+    if not neighbours:
+        return float(min(yaws, key=lambda y: abs(y - preferred_yaw)))
+
+    def clearance(yaw: float) -> float:
+        axis = np.array([-np.sin(yaw), np.cos(yaw)])
+        tips = [center + reach * axis, center - reach * axis]
+        return min([enough] + [float(np.linalg.norm(t - xy)) - r for t in tips
+                               for xy, r in neighbours])
+
+    scores = np.array([clearance(y) for y in yaws])
+    near_best = [y for y, s in zip(yaws, scores, strict=True) if s >= scores.max() - 0.01]
+    return float(min(near_best, key=lambda y: abs(y - preferred_yaw)))
 
 
 class RobosuiteExpert(GripperRamp):
@@ -187,10 +205,14 @@ class RobosuiteExpert(GripperRamp):
         yield from self._ramp_command(0.0)
         yield from self._move(lambda: self._with_z(self._target, travel_z))
         extents = env.object_half_extents(name)
-        yaw = grasp_yaw(extents, env.object_footprint_yaw(name), self._yaw)
-        if cfg.clear_neighbours and any_yaw_grips(extents):
+        footprint_yaw = env.object_footprint_yaw(name)
+        yaw = grasp_yaw(extents, footprint_yaw, self._yaw)
+        if cfg.clear_neighbours:
+            # the short-side grasp unless another clears the neighbours by 1 cm more
             yaw = clear_yaw(env.object_position(name)[:2], self._neighbours(name),
-                            cfg.finger_reach, self._yaw)
+                            cfg.finger_reach, yaw,
+                            grasp_yaws(extents, footprint_yaw, cfg.max_grasp_width),
+                            enough=cfg.finger_clearance)
         yield from self._move(lambda: self._with_z(env.object_position(name), travel_z), yaw=yaw)
         grasp_z = self._grasp_height(name)
         yield from self._move(lambda: self._with_z(env.object_position(name), grasp_z), yaw=yaw)
