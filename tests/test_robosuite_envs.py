@@ -211,15 +211,15 @@ def test_grasp_yaw_closes_across_the_short_side():
 def test_clear_yaw_turns_the_open_fingers_away_from_a_neighbour():
     # A neighbour 8 cm along +y: fingers along y (yaw 0) would reach within 3 cm of its side.
     round_can = grasp_yaws(np.array([0.025, 0.025, 0.04]), 0.0, max_width=0.05)
-    yaw = clear_yaw(np.zeros(2), [(np.array([0.0, 0.08]), 0.03)], 0.05, 0.0, round_can)
+    yaw = clear_yaw(np.zeros(2), [(np.array([0.0, 0.08]), 0.03)], 0.05, 0.0, round_can, 0.03)
     tips = 0.05 * np.array([[-np.sin(yaw), np.cos(yaw)], [np.sin(yaw), -np.cos(yaw)]])
     gap = np.linalg.norm(tips - [0.0, 0.08], axis=1).min() - 0.03
     # clear by 2 cm at least (within 1 cm of the 3 cm counted as enough), turned no further
     assert 0.02 <= gap < 0.03 and 0.3 < abs(yaw) < 1.2
-    assert clear_yaw(np.zeros(2), [], 0.05, 0.3, [0.3, 1.0]) == 0.3
+    assert clear_yaw(np.zeros(2), [], 0.05, 0.3, [1.0], 0.03) == 0.3
     # Neighbours on both axes at equal distance: all yaws near equal, so the current one stays.
     ring = [(0.2 * np.array([np.cos(a), np.sin(a)]), 0.01) for a in np.linspace(0, 2 * np.pi, 64)]
-    assert abs(clear_yaw(np.zeros(2), ring, 0.05, 0.0, round_can)) < 0.25
+    assert abs(clear_yaw(np.zeros(2), ring, 0.05, 0.0, round_can, 0.03)) < 0.25
 
 
 def test_a_box_narrow_both_ways_is_grasped_across_the_side_that_clears_a_neighbour():
@@ -235,10 +235,10 @@ def test_a_box_narrow_both_ways_is_grasped_across_the_side_that_clears_a_neighbo
     short = grasp_yaw(bread, 0.0, current_yaw=0.3)
     assert abs(np.sin(short)) > 0.999
     yaws = grasp_yaws(bread, 0.0, max_width=0.05)
-    yaw = clear_yaw(np.zeros(2), [(np.array([-0.06, 0.0]), 0.028)], 0.05, short, yaws)
+    yaw = clear_yaw(np.zeros(2), [(np.array([-0.06, 0.0]), 0.028)], 0.05, short, yaws, 0.03)
     assert abs(np.sin(yaw)) < 1e-6  # fingers along y instead
     # A neighbour far away: the short side stays, though the long-side yaw is nearer the hand's.
-    assert clear_yaw(np.zeros(2), [(np.array([0.3, 0.3]), 0.028)], 0.05, short, yaws) == short
+    assert clear_yaw(np.zeros(2), [(np.array([0.3, 0.3]), 0.028)], 0.05, short, yaws, 0.03) == short
 
 
 def test_the_bridge_holds_and_runs_chunks_on_robosuite():

@@ -71,14 +71,19 @@ def any_yaw_grips(half_extents: np.ndarray) -> bool:
     return abs(half_extents[0] - half_extents[1]) < 0.002
 
 
+def footprint_sides(half_extents: np.ndarray, object_yaw: float) -> list[tuple[float, float]]:
+    """(half width, world direction across it) of the footprint's two sides, the short first."""
+    return sorted([(float(half_extents[0]), object_yaw),
+                   (float(half_extents[1]), object_yaw + np.pi / 2)])
+
+
 def grasp_yaw(half_extents: np.ndarray, object_yaw: float, current_yaw: float) -> float:
     """The hand yaw that closes the fingers across the object's short horizontal side, of the
     two equivalent ones (a grasp repeats every pi) the one nearest `current_yaw`; a round or
     square footprint keeps `current_yaw`."""
-    hx, hy = half_extents[:2]
     if any_yaw_grips(half_extents):
         return float(current_yaw)
-    short = object_yaw if hx < hy else object_yaw + np.pi / 2
+    (_, short), _ = footprint_sides(half_extents, object_yaw)
     return float(min(closing_yaws(short), key=lambda c: abs(c - current_yaw)))
 
 
@@ -89,20 +94,18 @@ def grasp_yaws(half_extents: np.ndarray, object_yaw: float, max_width: float,
     narrower than `max_width`, its long side."""
     if any_yaw_grips(half_extents):
         return list(np.linspace(-YAW_LIMIT + 0.1, YAW_LIMIT - 0.1, steps))
-    hx, hy = half_extents[:2]
-    sides = sorted([(hx, object_yaw), (hy, object_yaw + np.pi / 2)])
-    axes = [sides[0][1]] + [a for h, a in sides[1:] if 2 * h < max_width]
+    (_, short), (long_half, long) = footprint_sides(half_extents, object_yaw)
+    axes = [short, long] if 2 * long_half < max_width else [short]
     return [y for a in axes for y in closing_yaws(a)]
 
 
 def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], reach: float,
-              preferred_yaw: float, yaws: list[float], enough: float = 0.03) -> float:
-    """Of the hand yaws `yaws`, the one whose open fingertips (`reach` either side of
-    `center`, along (-sin yaw, cos yaw)) keep farthest from the neighbours' footprints
-    ((xy, radius) each), a clearance of `enough` counting as any larger one; within 1 cm of
-    the best, the nearest to `preferred_yaw`."""
-    if not neighbours:
-        return float(min(yaws, key=lambda y: abs(y - preferred_yaw)))
+              preferred_yaw: float, yaws: list[float], enough: float) -> float:
+    """Of `preferred_yaw` and the hand yaws `yaws`, the one whose open fingertips (`reach`
+    either side of `center`, along (-sin yaw, cos yaw)) keep farthest from the neighbours'
+    footprints ((xy, radius) each), a clearance of `enough` counting as any larger one; within
+    1 cm of the best, the nearest to `preferred_yaw` (which wins a tie)."""
+    candidates = [float(preferred_yaw), *yaws]
 
     def clearance(yaw: float) -> float:
         axis = np.array([-np.sin(yaw), np.cos(yaw)])
@@ -110,8 +113,8 @@ def clear_yaw(center: np.ndarray, neighbours: list[tuple[np.ndarray, float]], re
         return min([enough] + [float(np.linalg.norm(t - xy)) - r for t in tips
                                for xy, r in neighbours])
 
-    scores = np.array([clearance(y) for y in yaws])
-    near_best = [y for y, s in zip(yaws, scores, strict=True) if s >= scores.max() - 0.01]
+    scores = np.array([clearance(y) for y in candidates])
+    near_best = [y for y, s in zip(candidates, scores, strict=True) if s >= scores.max() - 0.01]
     return float(min(near_best, key=lambda y: abs(y - preferred_yaw)))
 
 
@@ -208,7 +211,7 @@ class RobosuiteExpert(GripperRamp):
         footprint_yaw = env.object_footprint_yaw(name)
         yaw = grasp_yaw(extents, footprint_yaw, self._yaw)
         if cfg.clear_neighbours:
-            # the short-side grasp unless another clears the neighbours by 1 cm more
+            # the default grasp unless another clears the neighbours by 1 cm more
             yaw = clear_yaw(env.object_position(name)[:2], self._neighbours(name),
                             cfg.finger_reach, yaw,
                             grasp_yaws(extents, footprint_yaw, cfg.max_grasp_width),
