@@ -15,7 +15,7 @@ With --chains N, the skills instead run one after another from a fresh scene (se
 --first-seed, +1, ...), each ending on its own beliefs, the arm going home after every attempt
 and a failed skill retried up to 3 times, as the planner does: composition offline, without
 ROS. Cube packing: all four cubes in a seeded random order. robosuite PickPlace: compose-eval's
-15 goals in turn, each skill order the planner's; --first-seed 1 --chains 15 meets the scenes
+15 goals in turn, in the order the planner node plans them; --first-seed 1 --chains 15 meets the scenes
 of compose-eval's goals without a perturbation (the bridge draws seed k for the k-th goal).
 
 With --perturb KIND --perturb-at STEP, the perturbation is applied STEP steps into every episode
@@ -35,7 +35,11 @@ import gymnasium as gym
 import numpy as np
 from pacts_core.evaluation.skill_eval import evaluate_skill, run_skill_chain
 from pacts_core.inference import load_policy
-from pacts_ros.compose_eval import all_goals
+from pacts_core.planning import PlanningProblem
+from pacts_core.planning.planner import Planner
+from pacts_ros.compose_eval import all_goals, goal_text
+from pacts_ros.nodes.planner_node import parse_skills, step_order
+from pacts_ros.paths import shared_file
 from sim_bridge.envs.push_barrier import align_start_options, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
@@ -157,9 +161,16 @@ def cube_chain(index: int, seed: int) -> list[str]:
 
 def pick_place_chain(index: int, seed: int) -> list[str]:
     """compose-eval's goal `index` (mod 15: every non-empty subset of the objects), its skills
-    in the order the planner runs them (the goal's)."""
+    in the order the planner node plans them, with the launch file's domain and skills."""
+    skills = parse_skills("config/robosuite_pick_place_skills.yaml")
+    problem = PlanningProblem.from_files(shared_file("pddl/robosuite_pick_place/domain.pddl"),
+                                         shared_file("pddl/robosuite_pick_place/problem.pddl"))
+    skill_of = {problem.action(spec["action"]).name: s for s, spec in skills.items()}
+    planner = Planner(problem=problem, actions=list(skill_of),
+                      step_order=[skills[s]["action"] for s in step_order(skills)])
     goals = all_goals("robosuite_pick_place")
-    return [f"pick_place_{o}" for o in goals[index % len(goals)]]
+    goal = problem.parse_goal(goal_text(goals[index % len(goals)], "robosuite_pick_place"))
+    return [skill_of[step.name] for step in planner.plan(problem.initial_state, goal)]
 
 
 CHAIN_ORDERS = {"cube_packing": cube_chain, "robosuite_pick_place": pick_place_chain}

@@ -259,6 +259,19 @@ def test_bad_goals_and_names_raise_clear_errors(cubes):
         Executor(problem=cubes, skills=skills, handles={"pack_red": object()})
 
 
+def test_step_order_runs_those_skills_first_and_is_fixed_at_start(cubes):
+    config = ExecutorConfig(step_order=("pack_yellow", "pack_blue"))
+    world, handles, executor = cube_setup(cubes, config)
+    plan = executor.set_goal("(and (packed red) (packed green) (packed blue) (packed yellow))")
+    assert plan[:2] == ["(pack yellow)", "(pack blue)"]
+    run(executor, world)
+    assert executor.status is PlanState.SUCCEEDED, executor.message
+    with pytest.raises(ValueError, match="step_order cannot change"):
+        executor.reconfigure(step_order=("pack_red",))
+    with pytest.raises(PlanningError, match="step_order names unknown skill\\(s\\) \\['pack_pink'\\]"):
+        cube_setup(cubes, ExecutorConfig(step_order=("pack_pink",)))
+
+
 def test_unknown_atoms_in_beliefs_are_named(cubes):
     world, handles, executor = cube_setup(cubes)
     handles["pack_red"].flicker = {1: {"(packed pink)": 1.0}}
@@ -429,7 +442,7 @@ def test_a_goal_that_already_holds_succeeds_at_once(cubes):
 @pytest.mark.parametrize("field, value, named", [
     ("threshold", 1.0, "threshold"), ("debounce", 0, "debounce"),
     ("skill_timeout_s", 0.0, "skill_timeout_s"), ("max_replans", -1, "max_replans"),
-    ("step_pause_s", -1.0, "step_pause_s"),
+    ("step_pause_s", -1.0, "step_pause_s"), ("step_order", ("",), "step_order"),
     ("max_step_failures", 0, "max_step_failures"), ("state_source", "camera", "state_source"),
 ])
 def test_config_is_validated(field, value, named):

@@ -15,6 +15,7 @@ import yaml
 from pacts_ros.interfaces import msg_type
 from pacts_ros.launcher import LaunchError, LaunchFile, package_share
 from pacts_ros.nodes.component_container import find_component, parse_loads
+from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
@@ -179,6 +180,18 @@ def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, 
     for skill in skills:
         assert params[skill]["skill"] == skill
         assert (shared_file(params[skill]["checkpoint"]) / "model.safetensors").is_file()
+
+
+def test_robosuite_skills_file_ranks_the_objects_tallest_first(tmp_path):
+    launch = package_share("pacts_ros") / "launch" / "robosuite_pick_place.launch.yaml"
+    processes = LaunchFile(launch, {}, param_dir=tmp_path).parse()
+    planner = [p for p in processes if p.label.startswith("planner")][0]
+    skills = parse_skills(launched_parameters(planner)["skills"])
+    assert step_order(skills) == ("pick_place_cereal", "pick_place_milk", "pick_place_can",
+                                  "pick_place_bread")
+    assert step_order(parse_skills('{a: "(pack red)"}')) == ()
+    with pytest.raises(ValueError, match="skill 'a': 'order' must be an integer, got 'first'"):
+        parse_skills('{a: {action: "(pack red)", order: first}}')
 
 
 @pytest.mark.parametrize("launch", ["cube_packing.launch.yaml", "push_barrier.launch.yaml"])

@@ -98,6 +98,31 @@ def test_push_barrier_plan_opens_the_barrier_first():
     assert sorted(a.name for a in plan[1:]) == ["(align l)", "(align t)"]
 
 
+def test_step_order_moves_free_steps_first_and_keeps_every_dependency():
+    push = load("push_barrier")
+    order = ["(align l)", "(align t)", "(open_barrier)"]
+    plan = Planner(problem=push, step_order=order).plan(push.initial_state, push.goal)
+    assert [a.name for a in plan] == ["(open_barrier)", "(align l)", "(align t)"]
+
+
+def test_step_order_ranks_the_robosuite_objects_tallest_first():
+    objects = load("robosuite_pick_place")
+    goal = objects.parse_goal("(and (in_bin milk) (in_bin bread) (in_bin cereal) (in_bin can))")
+    planned = [a.name for a in Planner(problem=objects).plan(objects.initial_state, goal)]
+    tallest_first = ["(pick_place cereal)", "(pick_place milk)", "(pick_place can)"]
+    plan = Planner(problem=objects, step_order=tallest_first).plan(objects.initial_state, goal)
+    assert planned != [a.name for a in plan]  # the engine's own order is another one
+    assert [a.name for a in plan] == [*tallest_first, "(pick_place bread)"]
+    assert replay(plan, objects.initial_state, goal)
+
+
+def test_step_order_names_only_planned_actions_once(cubes):
+    with pytest.raises(PlanningError, match=r"step_order names action\(s\) \['\(pack red\)'\]"):
+        Planner(problem=cubes, actions=["(pack blue)"], step_order=["(pack red)"])
+    with pytest.raises(PlanningError, match="names an action twice"):
+        Planner(problem=cubes, step_order=["(pack red)", "(pack red)"])
+
+
 def test_fast_downward_engine_plans_the_twelve_cube_variant():
     twelve = load("cube_packing", "problem_12_cubes")
     plan = Planner(problem=twelve, engine="fast-downward").plan(twelve.initial_state, twelve.goal)

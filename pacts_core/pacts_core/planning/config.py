@@ -25,6 +25,9 @@ class ExecutorConfig:
         from which no action applies.
     step_pause_s: after a step ends (its effects hold, or it failed), wait this long before
         the next starts: the time the robot's motion to its ready pose takes.
+    step_order: skills that run first, in this order, wherever a plan's steps may run in
+        either order (e.g. tall objects before short ones, whose grasp can topple a tall
+        neighbour); the others after them, as planned.
     """
 
     engine: str = "pyperplan"
@@ -37,6 +40,7 @@ class ExecutorConfig:
     belief_scope: str = "effects"
     rollback_failed_steps: bool = True
     step_pause_s: float = 0.0
+    step_order: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.engine:
@@ -55,6 +59,8 @@ class ExecutorConfig:
             raise ValueError(f"step_pause_s must be >= 0, got {self.step_pause_s}")
         if self.belief_scope not in ("effects", "all"):
             raise ValueError(f"belief_scope must be 'effects' or 'all', got '{self.belief_scope}'")
+        if not all(isinstance(s, str) and s for s in self.step_order):
+            raise ValueError(f"step_order must list skill names, got {self.step_order!r}")
         if self.state_source not in STATE_SOURCES:
             raise ValueError(f"state_source must be one of {STATE_SOURCES}, got "
                              f"'{self.state_source}'")

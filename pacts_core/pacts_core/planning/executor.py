@@ -10,7 +10,7 @@ is counted and bounded, and never retries a step that keeps failing from the sam
 
 import dataclasses
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 from pacts_core.planning.config import ExecutorConfig
 from pacts_core.planning.errors import PlanningError, UnknownNameError, UnsolvableGoalError
@@ -57,7 +57,8 @@ class Executor:
         self._oracle = oracle
         self._skill_of = {action.name: skill for skill, action in self._actions.items()}
         self._planner = Planner(problem=problem, actions=list(self._skill_of),
-                                engine=self.config.engine)
+                                engine=self.config.engine,
+                                step_order=self._step_order(self.config.step_order))
         start = problem.initial_state if initial_state is None else problem.state(initial_state)
         self._tracker = DebouncedState(atoms=problem.atoms, initial=start,
                                        threshold=self.config.threshold,
@@ -94,6 +95,12 @@ class Executor:
                                     f"{action.name}; one skill per action")
             seen[action.name] = skill
         return actions
+
+    def _step_order(self, skills: Sequence[str]) -> list[str]:
+        if unknown := [s for s in skills if s not in self._actions]:
+            raise PlanningError(f"step_order names unknown skill(s) {unknown}; skills: "
+                                f"{sorted(self._actions)}")
+        return [self._actions[s].name for s in skills]
 
     def _check_handles(self, handles: Mapping[str, SkillHandle]) -> dict[str, SkillHandle]:
         unknown = sorted(set(handles) - set(self._actions))
@@ -147,8 +154,8 @@ class Executor:
     def reconfigure(self, **changes: object) -> ExecutorConfig:
         """Change settings while running (threshold, debounce, timeouts, limits); validated as a
         whole first, so a refused change leaves the executor as it was. engine and
-        state_source fix what was built at construction and cannot change."""
-        fixed = sorted(set(changes) & {"engine", "state_source"})
+        state_source and step_order fix what was built at construction and cannot change."""
+        fixed = sorted(set(changes) & {"engine", "state_source", "step_order"})
         if fixed:
             raise ValueError(f"{', '.join(fixed)} cannot change while running: restart the "
                              f"executor")

@@ -8,6 +8,9 @@ compiled problem, and calls the engine: no re-parsing and no re-compilation per 
 Engines: "pyperplan" runs in process (a few ms on the shipped domains); "fast-downward" runs
 the Fast Downward binary in a subprocess (100-300 ms of start-up, scales to large domains).
 Any other UP one-shot engine name installed here is accepted as well.
+
+`step_order` names actions that go first, in that order, wherever a plan's steps may run in
+either order (e.g. tall objects before short ones, whose grasp could topple a tall neighbour).
 """
 
 from collections.abc import Iterable, Sequence
@@ -43,7 +46,7 @@ class Planner:
     """Plans over the given ground actions (default: all of the problem's)."""
 
     def __init__(self, *, problem: PlanningProblem, actions: Iterable[str] | None = None,
-                 engine: str = "pyperplan"):
+                 engine: str = "pyperplan", step_order: Sequence[str] = ()):
         self.problem = problem
         self.engine_name = engine
         names = list(problem.actions) if actions is None else [problem.action(a).name
@@ -51,6 +54,13 @@ class Planner:
         if not names:
             raise PlanningError("a planner needs at least one action")
         self.actions: dict[str, GroundAction] = {n: problem.actions[n] for n in names}
+        ordered = [problem.action(a).name for a in step_order]
+        if stray := [a for a in ordered if a not in self.actions]:
+            raise PlanningError(f"step_order names action(s) {stray} the planner does not use; "
+                                f"it plans with {sorted(self.actions)}")
+        if len(set(ordered)) != len(ordered):
+            raise PlanningError(f"step_order names an action twice: {list(step_order)}")
+        self.step_order = ordered
         self._compile()
         self._engine = _make_engine(engine)
         if not self._engine.supports(self._compiled.kind):
@@ -118,7 +128,7 @@ class Planner:
                                 f"planning for {goal.text}")
         plan = [self._action_of[step.action] for step in result.plan.actions]
         self._validate(plan, state, goal)
-        return plan
+        return order_steps(plan, state, self.step_order)
 
     def _validate(self, plan: Sequence[GroundAction], state: State, goal: Conditions) -> None:
         """Replay the plan symbolically: a wrong plan would drive a robot, so never trust one."""
@@ -159,6 +169,37 @@ class Planner:
             return "; ".join(reasons)
         return (f"the planner ({self.engine_name}) found no sequence of the available actions "
                 f"that reaches the goal")
+
+
+def commute(first: GroundAction, second: GroundAction, state: State) -> bool:
+    """Both orders of the two steps apply from `state` and end in the same state."""
+    if not (first.applicable(state) and second.applicable(state)):
+        return False
+    after_first, after_second = first.apply(state), second.apply(state)
+    return (second.applicable(after_first) and first.applicable(after_second)
+            and second.apply(after_first) == first.apply(after_second))
+
+
+def order_steps(plan: Sequence[GroundAction], state: State,
+                step_order: Sequence[str]) -> list[GroundAction]:
+    """The plan with its steps moved towards `step_order` (action names, first first; the others
+    after them, as planned) wherever two neighbours commute: the same goal, the same end state."""
+    # UP's SequentialPlan deordering keeps every pair of steps that touch a common fluent: each
+    # pick_place reads and sets (gripper_empty), so it would find no freedom at all.
+    rank = {name: i for i, name in enumerate(step_order)}
+    plan = list(plan)
+    moved = True
+    while moved:  # a bubble sort, swapping only neighbours that commute where they stand
+        moved = False
+        before = state
+        for i in range(len(plan) - 1):
+            first, second = plan[i], plan[i + 1]
+            if (rank.get(second.name, len(rank)) < rank.get(first.name, len(rank))
+                    and commute(first, second, before)):
+                plan[i], plan[i + 1] = second, first
+                moved = True
+            before = plan[i].apply(before)
+    return plan
 
 
 def _names(atoms: Iterable[str]) -> str:

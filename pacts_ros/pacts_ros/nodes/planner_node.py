@@ -40,8 +40,10 @@ LIVE = ("threshold", "debounce", "skill_timeout_s", "max_replans", "max_step_fai
         "step_pause_s")
 
 
-def parse_skills(text: str) -> dict[str, dict[str, str]]:
-    """The `skills` parameter: a YAML map (inline or a file path) skill -> {action, node}."""
+def parse_skills(text: str) -> dict[str, dict]:
+    """The `skills` parameter: a YAML map (inline or a file path) skill -> {action, node,
+    order}; `order` (optional, an int) ranks the skill where a plan's steps may run in either
+    order, lowest first (`step_order`)."""
     source = text
     if text and not text.lstrip().startswith("{") and "\n" not in text:
         source = shared_file(text).read_text()
@@ -53,8 +55,18 @@ def parse_skills(text: str) -> dict[str, dict[str, str]]:
         spec = {"action": spec} if isinstance(spec, str) else dict(spec or {})
         if "action" not in spec:
             raise ValueError(f"skill '{skill}' has no 'action' (a ground PDDL action)")
-        skills[str(skill)] = {"action": str(spec["action"]), "node": str(spec.get("node", skill))}
+        order = spec.get("order")
+        if order is not None and (isinstance(order, bool) or not isinstance(order, int)):
+            raise ValueError(f"skill '{skill}': 'order' must be an integer, got {order!r}")
+        skills[str(skill)] = {"action": str(spec["action"]), "node": str(spec.get("node", skill)),
+                              "order": order}
     return skills
+
+
+def step_order(skills: dict[str, dict]) -> tuple[str, ...]:
+    """The skills that carry an `order`, lowest first: the executor's step_order."""
+    ranked = [s for s, spec in skills.items() if spec["order"] is not None]
+    return tuple(sorted(ranked, key=lambda s: skills[s]["order"]))
 
 
 class ActionGoal:
@@ -107,6 +119,7 @@ class PlannerNode(Node):
                                           read_only=True),
             step_pause_s=declare(self, "step_pause_s", 0.0,
                                  "wait after a step ends (the motion home)", bounds=(0.0, 60.0)),
+            step_order=step_order(skills),
         )
         home = declare(self, "home_service", "",
                        "std_srvs/Trigger of the robot driver called when a step ends, e.g. "
@@ -146,6 +159,7 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"planner ready: {len(skills)} skills, engine {config.engine}, "
             f"state from {config.state_source}"
+            + (f", first where free: {', '.join(config.step_order)}" if config.step_order else "")
         )
 
     def reconfigure(self, changes: dict) -> None:
