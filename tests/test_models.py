@@ -166,3 +166,25 @@ def test_rows_marked_as_padding_get_no_loss(approach):
     del b["action_is_pad"], b["predicates_is_pad"]
     if policy.has_actions:
         assert policy.compute_loss(b)[1]["action_loss"] > 1e4  # unmarked, those rows count
+
+
+@pytest.mark.parametrize("sampler", ["ddim", "ddpm"])
+def test_a_sample_predicting_ddpm_denoises_to_what_its_network_predicts(sampler):
+    from pacts_core.models.objectives import DDPMObjective
+
+    clean = torch.linspace(-0.8, 0.8, 8 * 3).reshape(1, 8, 3)
+    def oracle(y, steps, cond):  # a perfect clean-sample predictor for a one-point data set
+        return clean.expand_as(y)
+
+    cond = torch.zeros(2, 4)
+    sample = DDPMObjective(num_inference_steps=8, sampler=sampler, prediction_type="sample")
+    assert torch.allclose(sample.sample(oracle, cond, (2, 8, 3), torch.Generator().manual_seed(0)),
+                          clean.expand(2, 8, 3), atol=1e-4)
+    assert sample.loss(oracle, clean.expand(2, 8, 3), cond).abs().max() == 0
+    # The same network read as a noise predictor does not land on it.
+    epsilon = DDPMObjective(num_inference_steps=8, sampler=sampler)
+    assert not torch.allclose(
+        epsilon.sample(oracle, cond, (2, 8, 3), torch.Generator().manual_seed(0)),
+        clean.expand(2, 8, 3), atol=1e-2)
+    with pytest.raises(ValueError, match="prediction_type must be 'epsilon' or 'sample'"):
+        DDPMConfig(prediction_type="v_prediction")

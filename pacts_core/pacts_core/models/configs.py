@@ -86,6 +86,8 @@ class DDPMConfig:
     """'ddim' (fast, deterministic) or 'ddpm' (ancestral, the Diffusion Policy default)."""
     clip_sample: bool = True
     """Clip the predicted clean sample to [-1, 1]."""
+    prediction_type: str = "epsilon"
+    """What the network predicts: 'epsilon' (the noise) or 'sample' (the clean trajectory)."""
     kind: ClassVar[str] = "ddpm"
 
     def __post_init__(self):
@@ -96,6 +98,9 @@ class DDPMConfig:
         )
         if self.sampler not in ("ddim", "ddpm"):
             raise ValueError(f"DDPMConfig.sampler must be 'ddim' or 'ddpm', got {self.sampler!r}")
+        if self.prediction_type not in ("epsilon", "sample"):
+            raise ValueError(f"DDPMConfig.prediction_type must be 'epsilon' or 'sample', got "
+                             f"{self.prediction_type!r}")
         if self.num_inference_steps > self.num_train_steps:
             raise ValueError("DDPMConfig.num_inference_steps must be <= num_train_steps")
 

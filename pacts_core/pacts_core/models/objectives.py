@@ -25,7 +25,8 @@ def initial_noise(
 
 
 class DDPMObjective:
-    """Noise prediction with a squared-cosine schedule; DDIM ("trailing") or full DDPM sampling."""
+    """Denoising diffusion with a squared-cosine schedule: the network predicts the noise
+    ("epsilon") or the clean sample ("sample"); DDIM ("trailing") or full DDPM sampling."""
 
     def __init__(
         self,
@@ -34,14 +35,19 @@ class DDPMObjective:
         beta_schedule: str = "squaredcos_cap_v2",
         sampler: str = "ddim",
         clip_sample: bool = True,
+        prediction_type: str = "epsilon",
     ):
         if sampler not in ("ddim", "ddpm"):
             raise ValueError(f"sampler must be 'ddim' or 'ddpm', got {sampler!r}")
+        if prediction_type not in ("epsilon", "sample"):
+            raise ValueError(f"prediction_type must be 'epsilon' or 'sample', got "
+                             f"{prediction_type!r}")
+        self.prediction_type = prediction_type
         self.train_scheduler = DDPMScheduler(
             num_train_timesteps=num_train_steps,
             beta_schedule=beta_schedule,
             clip_sample=clip_sample,
-            prediction_type="epsilon",
+            prediction_type=prediction_type,
         )
         if sampler == "ddim":
             # "trailing" spacing starts sampling at the last train step, where the noise is pure.
@@ -49,7 +55,7 @@ class DDPMObjective:
                 num_train_timesteps=num_train_steps,
                 beta_schedule=beta_schedule,
                 clip_sample=clip_sample,
-                prediction_type="epsilon",
+                prediction_type=prediction_type,
                 timestep_spacing="trailing",
                 set_alpha_to_one=True,
             )
@@ -58,18 +64,19 @@ class DDPMObjective:
                 num_train_timesteps=num_train_steps,
                 beta_schedule=beta_schedule,
                 clip_sample=clip_sample,
-                prediction_type="epsilon",
+                prediction_type=prediction_type,
             )
         self.sample_scheduler.set_timesteps(num_inference_steps)
         self.num_train_steps = num_train_steps
         self.num_inference_steps = num_inference_steps
 
     def loss(self, net: DenoisingNetwork, y0: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
-        """Per-element squared error of the predicted noise, [B, H, C]."""
+        """Per-element squared error of the predicted noise (or clean sample), [B, H, C]."""
         noise = torch.randn_like(y0)
         steps = torch.randint(0, self.num_train_steps, (y0.shape[0],), device=y0.device)
         noisy = self.train_scheduler.add_noise(y0, noise, steps)
-        return F.mse_loss(net(noisy, steps, cond), noise, reduction="none")
+        target = noise if self.prediction_type == "epsilon" else y0
+        return F.mse_loss(net(noisy, steps, cond), target, reduction="none")
 
     @torch.no_grad()
     def sample(
@@ -83,8 +90,7 @@ class DDPMObjective:
         scheduler = self.sample_scheduler
         for t in scheduler.timesteps:
             steps = torch.full((shape[0],), int(t), device=cond.device, dtype=torch.long)
-            eps = net(y, steps, cond)
-            y = scheduler.step(eps, t, y, generator=generator).prev_sample
+            y = scheduler.step(net(y, steps, cond), t, y, generator=generator).prev_sample
         return y
 
 

@@ -75,6 +75,7 @@ def build_objective(config: PolicyConfig) -> DDPMObjective | CFMObjective:
             beta_schedule=o.beta_schedule,
             sampler=o.sampler,
             clip_sample=o.clip_sample,
+            prediction_type=o.prediction_type,
         )
     if isinstance(o, CFMConfig):
         return CFMObjective(
