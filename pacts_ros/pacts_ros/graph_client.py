@@ -120,12 +120,14 @@ class GraphClient(Node):
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
         self.spin_error: BaseException | None = None
+        self.stop_spinning = threading.Event()
         self.spin_thread = threading.Thread(target=self._spin, daemon=True)
         self.spin_thread.start()
 
     def _spin(self) -> None:
         try:
-            self.executor_.spin()
+            while not self.stop_spinning.is_set() and self.executor_.context.ok():
+                self.executor_.spin_once(timeout_sec=0.1)
         except ExternalShutdownException:
             pass
         except Exception as exc:  # a failing callback: kept, and raised by the next wait
@@ -263,5 +265,9 @@ class GraphClient(Node):
     def close(self) -> None:
         if self.bag is not None:
             self.bag.close()
+        # Stop the spin thread first: Executor.shutdown() from another thread destroys the guard
+        # condition under a running wait, and the spin thread can then loop holding the GIL.
+        self.stop_spinning.set()
+        self.spin_thread.join(timeout=5.0)
         self.executor_.shutdown()
         self.destroy_node()
