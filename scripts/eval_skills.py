@@ -15,8 +15,9 @@ With --chains N, the skills instead run one after another from a fresh scene (se
 --first-seed, +1, ...), each ending on its own beliefs, the arm going home after every attempt
 and a failed skill retried up to 3 times, as the planner does: composition offline, without
 ROS. Cube packing: all four cubes in a seeded random order. robosuite PickPlace: compose-eval's
-15 goals in turn, in the order the planner node plans them; --first-seed 1 --chains 15 meets the scenes
-of compose-eval's goals without a perturbation (the bridge draws seed k for the k-th goal).
+15 goals in turn, in the order the planner node plans them; --first-seed 1 --chains 15 meets
+the scenes of compose-eval's goals without a perturbation (the bridge draws seed k for the
+k-th goal).
 
 With --perturb KIND --perturb-at STEP, the perturbation is applied STEP steps into every episode
 and the report says in how many it landed, in how many the skill's beliefs still held the old

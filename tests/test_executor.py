@@ -268,7 +268,8 @@ def test_step_order_runs_those_skills_first_and_is_fixed_at_start(cubes):
     assert executor.status is PlanState.SUCCEEDED, executor.message
     with pytest.raises(ValueError, match="step_order cannot change"):
         executor.reconfigure(step_order=("pack_red",))
-    with pytest.raises(PlanningError, match="step_order names unknown skill\\(s\\) \\['pack_pink'\\]"):
+    with pytest.raises(PlanningError,
+                       match="step_order names unknown skill\\(s\\) \\['pack_pink'\\]"):
         cube_setup(cubes, ExecutorConfig(step_order=("pack_pink",)))
 
 
