@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import array
 import sys
-import threading
 
 import numpy as np
 import pytest
@@ -14,6 +13,7 @@ import yaml
 from pacts_ros.bag import BagRecorder
 from pacts_ros.cli_common import type_hash_string
 from pacts_ros.interfaces import msg_type
+from pacts_ros.spin import BackgroundSpin
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -46,12 +46,10 @@ class Spun:
         self.node = Node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spinner = BackgroundSpin(self.executor)
 
     def close(self) -> None:
-        self.executor.shutdown()
-        self.thread.join(5.0)
+        self.spinner.stop()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 

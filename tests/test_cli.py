@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import re
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import yaml
 from ament_index_python.packages import get_package_share_directory
 from pacts_ros.cli_common import CliError, message_to_yaml, set_message_fields
 from pacts_ros.interfaces import msg_type
+from pacts_ros.spin import BackgroundSpin
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -119,11 +119,9 @@ def producer():
     node = Producer(context)
     executor = MultiThreadedExecutor(num_threads=4, context=context)
     executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
+    spinner = BackgroundSpin(executor)
     yield node
-    executor.shutdown()
-    thread.join(5.0)
+    spinner.stop()
     node.destroy_node()
     rclpy.try_shutdown(context=context)
 

@@ -7,7 +7,6 @@ import re
 import signal
 import sys
 import textwrap
-import threading
 
 import pytest
 import rclpy
@@ -17,6 +16,7 @@ from pacts_ros.launcher import LaunchError, LaunchFile, package_share
 from pacts_ros.nodes.component_container import find_component, parse_loads
 from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
+from pacts_ros.spin import BackgroundSpin
 from rclpy.executors import SingleThreadedExecutor
 from ros_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
 
@@ -125,8 +125,7 @@ def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path
                                  lambda m: heard.append(m.data), 10)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(listener)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    spinner = BackgroundSpin(executor)
     launch = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(path),
                       "greeting:=bonjour", "--sigterm-timeout", "1"], env=env)
     try:
@@ -140,8 +139,7 @@ def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path
     finally:
         if launch.proc.poll() is None:
             launch.proc.kill()
-        executor.shutdown()
-        spinner.join(5.0)
+        spinner.stop()
         context.try_shutdown()
     output = "\n".join(launch.stdout)
     assert code == 1  # the crash is a failure of the launch

@@ -6,11 +6,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 from pacts_ros.interfaces import msg_type
+from pacts_ros.spin import BackgroundSpin
 
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
@@ -119,25 +120,13 @@ class GraphClient(Node):
             self.bag = BagRecorder(self, bag_path, topics=bag_topics)
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
-        self.spin_error: BaseException | None = None
-        self.stop_spinning = threading.Event()
-        self.spin_thread = threading.Thread(target=self._spin, daemon=True)
-        self.spin_thread.start()
-
-    def _spin(self) -> None:
-        try:
-            while not self.stop_spinning.is_set() and self.executor_.context.ok():
-                self.executor_.spin_once(timeout_sec=0.1)
-        except ExternalShutdownException:
-            pass
-        except Exception as exc:  # a failing callback: kept, and raised by the next wait
-            self.spin_error = exc
+        self.spinner = BackgroundSpin(self.executor_)
 
     def check_spinning(self) -> None:
         """Raise what stopped the spin thread, instead of waiting out a timeout."""
-        if self.spin_error is not None:
-            raise RuntimeError(f"the client's spin thread failed: {self.spin_error!r}") \
-                from self.spin_error
+        if self.spinner.error is not None:
+            raise RuntimeError(f"the client's spin thread failed: {self.spinner.error!r}") \
+                from self.spinner.error
 
     def now(self) -> float:
         return time.monotonic() - self.t0
@@ -265,9 +254,5 @@ class GraphClient(Node):
     def close(self) -> None:
         if self.bag is not None:
             self.bag.close()
-        # Stop the spin thread first: Executor.shutdown() from another thread destroys the guard
-        # condition under a running wait, and the spin thread can then loop holding the GIL.
-        self.stop_spinning.set()
-        self.spin_thread.join(timeout=5.0)
-        self.executor_.shutdown()
+        self.spinner.stop()
         self.destroy_node()

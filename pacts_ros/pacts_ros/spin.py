@@ -14,7 +14,7 @@ import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 
@@ -72,3 +72,30 @@ def _start_on_own_thread(factory: Callable[[], Node]) -> threading.Thread:
     if error is not None:
         raise error
     return thread
+
+
+class BackgroundSpin:
+    """Spins `executor` on a daemon thread until stop(), which joins the thread before it shuts
+    the executor down: rclpy's Executor.shutdown() from another thread destroys the guard
+    condition under a running wait, and the spinning thread can then loop holding the GIL."""
+
+    def __init__(self, executor: Executor):
+        self.executor = executor
+        self.error: BaseException | None = None
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while not self._stop.is_set() and self.executor.context.ok():
+                self.executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            pass
+        except Exception as exc:  # a failing callback: kept for the owner to raise
+            self.error = exc
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        self.thread.join(timeout)
+        self.executor.shutdown()
