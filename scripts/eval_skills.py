@@ -29,7 +29,7 @@ mid-chunk, and the rest of that chunk's beliefs are stale.
 
 import argparse
 import json
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 
 import gymnasium as gym
@@ -160,15 +160,22 @@ def cube_chain(index: int, seed: int) -> list[str]:
     return [f"pack_{COLORS[i]}" for i in np.random.default_rng(seed).permutation(4)]
 
 
-def pick_place_chain(index: int, seed: int) -> list[str]:
-    """compose-eval's goal `index` (mod 15: every non-empty subset of the objects), its skills
-    in the order the planner node plans them, with the launch file's domain and skills."""
+@cache
+def pick_place_planner() -> tuple[PlanningProblem, Planner, dict[str, str]]:
+    """The planner node's planner for the launch file's domain and skills, and action -> skill."""
     skills = parse_skills("config/robosuite_pick_place_skills.yaml")
     problem = PlanningProblem.from_files(shared_file("pddl/robosuite_pick_place/domain.pddl"),
                                          shared_file("pddl/robosuite_pick_place/problem.pddl"))
     skill_of = {problem.action(spec["action"]).name: s for s, spec in skills.items()}
     planner = Planner(problem=problem, actions=list(skill_of),
                       step_order=[skills[s]["action"] for s in step_order(skills)])
+    return problem, planner, skill_of
+
+
+def pick_place_chain(index: int, seed: int) -> list[str]:
+    """compose-eval's goal `index` (mod 15: every non-empty subset of the objects), its skills
+    in the order the planner node plans them."""
+    problem, planner, skill_of = pick_place_planner()
     goals = all_goals("robosuite_pick_place")
     goal = problem.parse_goal(goal_text(goals[index % len(goals)], "robosuite_pick_place"))
     return [skill_of[step.name] for step in planner.plan(problem.initial_state, goal)]
