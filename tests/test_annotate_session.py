@@ -2,6 +2,7 @@
 server's errors. The browser itself is driven in test_annotate_browser.py."""
 
 import logging
+import socket
 import time
 from io import BytesIO
 
@@ -258,6 +259,17 @@ def test_a_startup_error_is_what_every_request_answers(caplog):
     assert response.status_code == 409
     assert "not a LeRobot dataset" in response.json()["error"]
     assert client.get("/").status_code == 200  # the page loads and shows the error
+
+
+def test_the_server_accepts_connections_once_it_prints_its_url(data, tmp_path):
+    """Clients connect as soon as the URL is printed (CI's browser once came too early)."""
+    from browser_testing import AnnotateServer
+
+    domain, demo = data
+    pddl = domain.domain_path.parent
+    with AnnotateServer(demo, "--pddl", pddl, "--keyframes", tmp_path / "k.yaml") as server:
+        port = int(server.url.rstrip("/").rsplit(":", 1)[1])
+        socket.create_connection(("127.0.0.1", port), timeout=5).close()
 
 
 def test_the_cli_annotation_matches_the_oracle_file_format(session, data, tmp_path):

@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
         listener.bind(("127.0.0.1", args.port))
+        listener.listen(128)  # now: a client may connect before uvicorn starts
     except OSError as exc:
         print(
             f"pacts annotate: error: cannot listen on 127.0.0.1:{args.port}: {exc}", file=sys.stderr
