@@ -12,6 +12,7 @@ import pytest
 from pacts_core.cli import main as pacts
 from pacts_core.data.lerobot import LeRobotDataset
 from sim_bridge.bridge import SimBridge
+from sim_bridge.envs.robosuite_tasks import KNOCK_CLEARANCE, free_spot
 from sim_bridge.experts.robosuite_tasks import (
     RobosuiteExpert,
     clear_yaw,
@@ -150,6 +151,37 @@ def test_pick_place_start_options_and_knock(pick_place):
         pick_place.reset(seed=3, options={"in_bin": ["toast"]})
     with pytest.raises(ValueError, match="unknown reset options"):
         pick_place.reset(seed=3, options={"packed": ["milk"]})
+
+
+def test_a_knocked_object_lands_where_a_start_could_put_it_and_clear_of_the_arm(pick_place):
+    """The knock lands as the arm leaves the target bin for home (compose-eval's timing): the
+    new spot keeps 10 cm from home too, inside robosuite's own start bounds for the object."""
+    u = pick_place.unwrapped
+    pick_place.reset(seed=20, options={"in_bin": ["milk", "cereal"]})
+    home = u.home_pose[:2]
+    above_target = [*u.suite.bin2_pos[:2], 1.0, u.eef_yaw(), 0.0]
+    for _ in range(30):  # the hand over the target bin, where it lets go of an object
+        pick_place.step(np.array(above_target, dtype=np.float32))
+    assert np.linalg.norm(u.eef_position()[:2] - home) > 0.3
+    center, half = np.array(u.suite.bin1_pos[:2]), np.array(u.suite.bin_size[:2]) / 2 - 0.05
+    for name in ("milk", "cereal") * 10:
+        u._place_start({"in_bin": ["milk", "cereal"]})  # back in its bin: knockable again
+        assert u.perturb(f"knock {name}")[0]
+        xy = u.object_position(name)[:2]
+        radius = u._object_model(name).horizontal_radius
+        assert np.all(np.abs(xy - center) <= half - radius + 1e-9), (name, xy)
+        assert np.linalg.norm(xy - home) >= KNOCK_CLEARANCE, (name, xy, home)
+        others = [u.object_position(o)[:2] for o in u.objects if o != name]
+        assert min(np.linalg.norm(xy - p) for p in others) >= KNOCK_CLEARANCE
+
+
+def test_free_spot_keeps_its_clearance_or_gives_the_furthest_draw():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        xy = free_spot(rng, [0.0, 0.0], [1.0, 1.0], [[0.5, 0.5], [0.2, 0.8]], 0.3)
+        assert min(np.linalg.norm(xy - p) for p in ([0.5, 0.5], [0.2, 0.8])) >= 0.3
+    cramped = free_spot(rng, [0.0, 0.0], [0.1, 0.1], [[0.05, 0.05]], 1.0)  # nothing is free
+    assert np.linalg.norm(cramped - 0.05) > 0.06  # near a corner: the best of 200 draws
 
 
 def test_a_placement_with_objects_inside_each_other_is_drawn_again(pick_place):

@@ -28,11 +28,28 @@ DROP_STEPS = 10  # control steps the gripper is held open by a `drop` perturbati
 # full start bins begin interpenetrating and push an object away or over on the first step.
 OVERLAP_M = 0.002  # deeper than this between two objects, a placement is drawn again
 MAX_PLACEMENTS = 20
+# m between a knocked object's new spot and every other object, the hand and its home pose
+KNOCK_CLEARANCE = 0.1
+KNOCK_DRAWS = 200
 
 
 def _yaw_of(rotation: np.ndarray) -> float:
     """Yaw of a downward gripper frame (DOWN rotated about the world vertical)."""
     return float(np.arctan2(-rotation[0, 0], rotation[1, 0]))
+
+
+def free_spot(rng: np.random.Generator, low, high, clear_of, clearance: float) -> np.ndarray:
+    """A uniform xy in [low, high] at least `clearance` from every point of `clear_of`; when
+    none of KNOCK_DRAWS draws is, the draw furthest from its nearest point."""
+    best, best_gap = None, -1.0
+    for _ in range(KNOCK_DRAWS):
+        xy = rng.uniform(low, high)
+        gap = min((float(np.linalg.norm(xy - np.asarray(p))) for p in clear_of), default=np.inf)
+        if gap >= clearance:
+            return xy
+        if gap > best_gap:
+            best, best_gap = xy, gap
+    return best
 
 
 def gripper_rotation(yaw: float) -> np.ndarray:
@@ -291,16 +308,14 @@ class RobosuiteTaskEnv(gym.Env):
         return True, f"{name} knocked back to its start region"
 
     def _put_back(self, name: str) -> None:
-        """Stands `name` upright at a free random spot of its knock region."""
+        """Stands `name` upright at a free random spot of its knock region, clear of the hand
+        and of its home pose, where the arm goes next (the planner homes after every step)."""
         low, high, surface = self.knock_region(name)
-        others = [self.object_position(o)[:2] for o in self.objects if o != name]
-        others.append(self.eef_position()[:2])
-        rng = self.np_random
-        for _ in range(100):
-            xy = rng.uniform(low, high)
-            if all(np.linalg.norm(xy - p) > 0.1 for p in others):
-                break
-        self._set_object_pose(name, [*xy, surface + self._rest_z[name]], rng.uniform(-np.pi, np.pi))
+        clear_of = [self.object_position(o)[:2] for o in self.objects if o != name]
+        clear_of += [self.eef_position()[:2], self.home_pose[:2]]
+        xy = free_spot(self.np_random, low, high, clear_of, KNOCK_CLEARANCE)
+        yaw = self.np_random.uniform(-np.pi, np.pi)
+        self._set_object_pose(name, [*xy, surface + self._rest_z[name]], yaw)
 
     def _set_object_pose(self, name: str, position, yaw: float) -> None:
         joint = self._object_model(name).joints[0]
@@ -390,7 +405,9 @@ class PickPlaceEnv(RobosuiteTaskEnv):
                                   self.np_random.uniform(-np.pi, np.pi))
 
     def knock_region(self, name: str):
-        half = np.array(self.suite.bin_size[:2]) / 2 - 0.06
+        # robosuite's own start placement: 5 cm inside the bin, the object's radius further
+        radius = self._object_model(name).horizontal_radius
+        half = np.array(self.suite.bin_size[:2]) / 2 - 0.05 - radius
         center = np.array(self.suite.bin1_pos[:2])
         return center - half, center + half, float(self.suite.bin1_pos[2])
 
