@@ -15,7 +15,9 @@ from pacts_core.evaluation.skill_eval import (
     run_skill_chain,
     run_skill_episode,
 )
+from sim_bridge.envs.push_barrier import through_start_options
 from sim_bridge.experts.cube_packing import CubePackingExpert
+from sim_bridge.experts.push_barrier import PushBarrierExpert
 
 ENV_ID = "PACTS/PushBarrier-v0"
 EFFECTS = {"(barrier_open)": True}
@@ -52,6 +54,42 @@ class ButtonPresser:
 def evaluate(policy, **kwargs):
     return evaluate_skill(ENV_ID, policy, EFFECTS, SEEDS, max_steps=80, execute_steps=4,
                           **kwargs)
+
+
+class AligningExpert:
+    """The scripted expert as an align_t skill, one action per chunk, on a private copy of each
+    episode; it keeps the coverages its copy reaches, to check the evaluator's against."""
+
+    skill, n_obs_steps, horizon = "align_t", 1, 1
+
+    def __init__(self):
+        self.env = gym.make(ENV_ID).unwrapped
+        self.coverages: dict[int, list[dict]] = {}
+
+    def sample(self, history, seed=None):
+        episode_seed, step = divmod(seed, 100_003)
+        if step == 0:
+            self.env.reset(seed=episode_seed, options=through_start_options("t", episode_seed))
+            self.expert = PushBarrierExpert(seed=0)
+            self.expert.reset(self.env, order=["t", "l"])
+            self.coverages[episode_seed] = []
+        action = self.expert.act(history[-1])
+        self.coverages[episode_seed].append(self.env.step(action)[4]["coverage"])
+        return action[None], np.zeros((1, len(self.env.predicate_names)))
+
+
+def test_the_best_coverage_each_block_reaches_is_reported():
+    """PushBarrier's near-miss measure: per block, the highest coverage of any step."""
+    expert, seeds = AligningExpert(), [20000, 20001, 20002]
+    result = evaluate_skill(ENV_ID, expert, {"(aligned t)": True}, seeds,
+                            lambda s: through_start_options("t", s), max_steps=400,
+                            execute_steps=1)
+    assert result["success_rate"] > 0
+    for block in ("t", "l"):
+        replayed = [max(c[block] for c in expert.coverages[s]) for s in seeds]
+        assert result["best_coverage"][block]["per_episode"] == pytest.approx(replayed, abs=1e-4)
+    aligned = [v >= 0.95 for v in result["best_coverage"]["t"]["per_episode"]]
+    assert sum(aligned) == round(result["success_rate"] * len(seeds))
 
 
 def test_a_skill_with_true_beliefs_succeeds_and_scores_perfectly():

@@ -28,6 +28,8 @@ class SkillEpisode:
     """Predicate indices the perturbation flipped."""
     perturb_message: str = ""
     """What the env answered to the perturbation."""
+    best_coverage: dict[str, float] | None = None
+    """Per block, the highest goal coverage any step reached, where the env reports one."""
 
 
 def samples_against_expert(policy, states: np.ndarray, actions: np.ndarray, t: int,
@@ -108,6 +110,7 @@ def run_skill_from(
     beliefs, oracle = [], []
     held = steps = 0
     landed: dict = {}
+    best: dict[str, float] = {}
     while steps < max_steps:
         actions, chunk_beliefs = policy.sample(np.stack(history), seed=seed * 100_003 + steps)
         for k in range(min(execute_steps, len(actions))):
@@ -117,6 +120,8 @@ def run_skill_from(
             # Row k of the chunk is the belief about the state after executing action k.
             beliefs.append(chunk_beliefs[k])
             oracle.append(info["predicates"])
+            for block, value in info.get("coverage", {}).items():
+                best[block] = max(best.get(block, 0.0), float(value))
             if perturb is not None and steps == perturb[0]:
                 landed = _apply_perturbation(env, perturb[1], info["predicates"], len(oracle))
                 if "perturbed_at" in landed:
@@ -126,10 +131,12 @@ def run_skill_from(
             held = held + 1 if effects_hold(seen, targets) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
-                return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle), **landed)
+                return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle),
+                                    best_coverage=best or None, **landed)
             if steps >= max_steps:
                 break
-    return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle), **landed)
+    return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle),
+                        best_coverage=best or None, **landed)
 
 
 def _apply_perturbation(env: gym.Env, kind: str, before: np.ndarray, row: int) -> dict:
@@ -196,10 +203,23 @@ def evaluate_skill(
         "belief_accuracy": pooled.accuracy,
         "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
     }
+    if all(e.best_coverage for e in episodes):
+        result["best_coverage"] = best_coverage_summary(episodes)
     perturb = episode_kwargs.get("perturb")
     if perturb is not None:
         result.update(perturbation_summary(episodes, perturb[1]))
     return result
+
+
+def best_coverage_summary(episodes: list[SkillEpisode]) -> dict:
+    """Per block, the mean +- SE over episodes of the best coverage reached, and each
+    episode's: how close a skill that rarely aligns gets (PushBarrier's near-miss measure)."""
+    summary = {}
+    for block in episodes[0].best_coverage:
+        values = [e.best_coverage[block] for e in episodes]
+        mean, se = mean_se(values)
+        summary[block] = {"mean": mean, "se": se, "per_episode": [round(v, 4) for v in values]}
+    return summary
 
 
 def perturbation_followable(episode: SkillEpisode) -> bool:
