@@ -88,7 +88,8 @@ def test_the_best_coverage_each_block_reaches_is_reported():
     for block in ("t", "l"):
         replayed = [max(c[block] for c in expert.coverages[s]) for s in seeds]
         assert result["best_coverage"][block]["per_episode"] == pytest.approx(replayed, abs=1e-4)
-    aligned = [v >= 0.95 for v in result["best_coverage"]["t"]["per_episode"]]
+    threshold = expert.env.layout.success_coverage
+    aligned = [v >= threshold for v in result["best_coverage"]["t"]["per_episode"]]
     assert sum(aligned) == round(result["success_rate"] * len(seeds))
 
 
