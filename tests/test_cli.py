@@ -32,7 +32,7 @@ from ros_testing import (
     wait_until,
 )
 
-from pacts_ros import cli
+from pacts_ros import cli, cli_action
 
 String = msg_type("std_msgs/msg/String")
 Observation = msg_type("pacts_interfaces/msg/Observation")
@@ -385,6 +385,31 @@ def test_action_send_goal_prints_feedback_result_and_status(producer, capsys):
     code, _, err = run(capsys, "action", "send_goal", "/cli/execute",
                        "pacts_interfaces/action/ExecuteGoal", "{gol: x}")
     assert code == 1 and "ExecuteGoal_Goal has no field 'gol'; its fields are: goal" in err
+
+
+class LateFeedbackExecutor:
+    """A mock executor, named as such: it delivers one feedback 0.15 s after the result, the
+    order the graph can produce under load (CI saw it) but not on demand."""
+
+    def __init__(self, heard: list[float]) -> None:
+        self.heard, self.start, self.delivered = heard, time.monotonic(), False
+
+    def spin_once(self, timeout_sec: float) -> None:
+        time.sleep(timeout_sec)
+        if not self.delivered and time.monotonic() - self.start > 0.15:
+            self.delivered, self.heard[0] = True, time.monotonic()
+
+
+class MockNode:
+    def __init__(self, executor: LateFeedbackExecutor) -> None:
+        self.executor = executor
+
+
+def test_send_goal_waits_for_feedback_that_comes_in_after_the_result():
+    heard = [time.monotonic()]
+    executor = LateFeedbackExecutor(heard)
+    cli_action._drain_feedback(MockNode(executor), heard)
+    assert executor.delivered
 
 
 def test_action_send_goal_cancels_the_goal_on_ctrl_c(producer):

@@ -4,6 +4,7 @@ through rclpy.action.ActionClient, and Ctrl-C cancels it before exiting."""
 from __future__ import annotations
 
 import argparse
+import time
 from typing import Any
 
 from action_msgs.msg import GoalStatus
@@ -124,7 +125,13 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
                                f"(waited {args.wait:g} s)")
             stamp_now(stampers)
             print(f"Sending goal:\n     {message_to_yaml(goal)}", flush=True)
-            feedback = _print_feedback if args.feedback else None
+            heard = [time.monotonic()]  # when feedback last came in
+
+            def print_feedback(message: Any) -> None:
+                heard[0] = time.monotonic()
+                print(f"Feedback:\n    {message_to_yaml(message.feedback)}", flush=True)
+
+            feedback = print_feedback if args.feedback else None
             handle = wait_future(node, client.send_goal_async(goal, feedback), 10.0,
                                  f"the goal sent to {name}")
             if not handle.accepted:
@@ -136,8 +143,7 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
                                  f"the result of the goal sent to {name}")
             handle = None  # done: nothing to cancel any more
             if args.feedback:  # feedback sent just before the result can come in after it
-                for _ in range(5):
-                    node.executor.spin_once(timeout_sec=0.02)
+                _drain_feedback(node, heard)
             print(f"Result:\n    {message_to_yaml(result.result)}", flush=True)
             print(f"Goal finished with status: {STATUS_NAMES.get(result.status, result.status)}",
                   flush=True)
@@ -150,8 +156,14 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
             client.destroy()
 
 
-def _print_feedback(feedback: Any) -> None:
-    print(f"Feedback:\n    {message_to_yaml(feedback.feedback)}", flush=True)
+def _drain_feedback(node: Any, heard: list[float], quiet: float = 0.3,
+                    longest: float = 2.0) -> None:
+    """Spin until no feedback has come in for `quiet` seconds (at most `longest`): the result
+    (a service reply) and the last feedback (a topic) may arrive in either order."""
+    deadline = time.monotonic() + longest
+    heard[0] = max(heard[0], time.monotonic())
+    while time.monotonic() < min(deadline, heard[0] + quiet):
+        node.executor.spin_once(timeout_sec=0.05)
 
 
 def _cancel(node: Any, handle: Any) -> None:
