@@ -383,3 +383,51 @@ def test_eval_skills_chains_run_compose_evals_goals_offline(tmp_path):
     refused = subprocess.run([sys.executable, "-P", *script, "--chains", "1", "--start", "full"],
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2 and "--chains needs" in refused.stderr
+
+
+def test_an_expert_demonstration_takes_over_from_a_lead_in(pick_place):
+    """`lead_in` drives the scene first, unrecorded: the expert's frames start where it left the
+    arm (8 cm aside of the start, gripper closed), and it still puts the can away. ~6 s."""
+    u = pick_place.unwrapped
+
+    def aside(env, obs):
+        target = obs[:3] + np.array([0.0, 0.08, -0.05])
+        for _ in range(30):
+            obs, _, _, _, info = env.step(np.array([*target, obs[3], 1.0], dtype=np.float32))
+        return obs, info
+
+    frames = demonstration(pick_place, RobosuiteExpert(seed=3), seed=3, handle=["can"],
+                           lead_in=aside)
+    assert frames is not None and u.placed("can")
+    pick_place.reset(seed=3)
+    home = u.eef_position().copy()
+    first = frames["observation.state"][0]
+    assert np.linalg.norm(first[:3] - home - [0.0, 0.08, -0.05]) < 0.02
+    assert demonstration(pick_place, RobosuiteExpert(seed=3), seed=3, handle=["can"],
+                         lead_in=lambda env, obs: None) is None
+
+
+def test_corrections_start_where_the_learned_skill_drifts(tmp_path):
+    """scripts/record_robosuite_corrections.py with a drift of 1 mm: the expert takes over as
+    soon as the shipped can skill's hand is below the approach height (0-16 steps later), so
+    the recorded episode starts below it, and ends with the can in its bin. ~30 s."""
+    sys.path.insert(0, "scripts")
+    from record_robosuite_corrections import APPROACH_HEIGHT, drifting
+
+    assert drifting(np.array([0.03, 0.0, 0.05]), 0.025)
+    assert not drifting(np.array([0.03, 0.0, 0.15]), 0.025)
+    assert not drifting(np.array([0.01, 0.01, 0.05]), 0.025)
+    out = tmp_path / "corrections"
+    run = subprocess.run(
+        [sys.executable, "-P", "scripts/record_robosuite_corrections.py",
+         "models/robosuite_pick_place/pick_place_can", "--out", str(out), "--episodes", "1",
+         "--drift", "0.001", "--seed", "5"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    data = LeRobotDataset(out)
+    episode = data.episode(0)
+    names = data.features["observation.state"]["names"]
+    first = dict(zip(names, episode["observation.state"][0], strict=True))
+    assert first["eef_z"] - first["can_z"] < APPROACH_HEIGHT
+    last = dict(zip(data.features["observation.oracle_predicates"]["names"],
+                    episode["observation.oracle_predicates"][-1], strict=True))
+    assert last["(in_bin can)"] == 1

@@ -41,12 +41,20 @@ def expert_episode(env, expert, *, seed: int, predicate_key: str, options: dict 
                    executed: Callable[[np.ndarray], np.ndarray] | None = None,
                    plan: dict | None = None,
                    succeeded: Callable[[dict], bool] | None = None,
+                   lead_in: Callable | None = None,
                    ) -> dict[str, np.ndarray] | None:
     """One expert episode as LeRobot columns [T, ...] (frame t: observation t and the expert's
     action from it; the env executes `executed(action)`, default the action itself), or None
     when it does not succeed within the time limit. `plan`: keyword arguments of the expert's
-    reset; `succeeded(info)` judges the last step (default: the env's `success`)."""
+    reset; `succeeded(info)` judges the last step (default: the env's `success`).
+    `lead_in(env, obs)` drives the env first, unrecorded, and returns the (obs, info) the expert
+    takes over from, or None to drop the episode (DAgger-style corrections)."""
     obs, info = env.reset(seed=seed, options=options)
+    if lead_in is not None:
+        handed_over = lead_in(env, obs)
+        if handed_over is None:
+            return None
+        obs, info = handed_over
     expert.reset(env, **(plan or {}))
     columns: dict[str, list] = {"observation.state": [], "action": [], predicate_key: []}
     pixels = isinstance(obs, dict)

@@ -289,12 +289,14 @@ class RobosuiteExpert(GripperRamp):
 
 
 def demonstration(env, expert: RobosuiteExpert, *, seed: int, options: dict | None = None,
-                  handle: list[str] | None = None) -> dict[str, np.ndarray] | None:
+                  handle: list[str] | None = None,
+                  lead_in: Callable | None = None) -> dict[str, np.ndarray] | None:
     """One expert episode as LeRobot columns, or None when it does not finish the task; with
     `handle`, the expert moves only those objects, in that order, and the episode counts when
-    they are all in place (the others stay where the start put them)."""
+    they are all in place (the others stay where the start put them). `lead_in`: as in
+    expert_episode, the expert takes over from where it leaves the scene."""
     return expert_episode(
-        env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options,
+        env, expert, seed=seed, predicate_key=PREDICATE_KEY, options=options, lead_in=lead_in,
         plan={"order": list(handle)} if handle else None,
         succeeded=(lambda info: all(env.unwrapped.placed(o) for o in handle)) if handle else None,
     )
