@@ -8,7 +8,7 @@
 # their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
 # for 3/8 of the steps on segments that keep 12 frames past their end, then bread and can
 # once more with the expert's demonstrations of that object alone from a full start bin
-# added), absolute (all four plain, steps as given) or offset_delta (each skill's object seen
+# added; can last of all with DAgger-style corrections from its own drift), absolute (all four plain, steps as given) or offset_delta (each skill's object seen
 # from the hand, delta hand targets, the gripper command absolute); the levers' numbers are in
 # models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
@@ -27,12 +27,12 @@ SEEDS="50000 60000 70000"
 declare -A CLUTTER_SEED=([bread]=80000 [can]=90000)
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
-# fine_tune OBJECT RUN_NAME DATASETS REPRESENTATION: 3/8 of the steps from the exported skill,
-# lr 3e-4, then exported over it
+# fine_tune OBJECT RUN_NAME DATASETS REPRESENTATION [STEPS]: from the exported skill (default
+# 3/8 of the steps), lr 3e-4, then exported over it
 fine_tune() {
   $P train --config configs/robosuite/pick_place_skill.yaml --set "dataset=[$3]" \
     output="$W/runs/$2" skill="pick_place_$1" "$4" \
-    init="models/robosuite_pick_place/pick_place_$1" train.steps=$((3 * STEPS / 8)) \
+    init="models/robosuite_pick_place/pick_place_$1" train.steps="${5:-$((3 * STEPS / 8))}" \
     train.lr=3.0e-4 train.warmup_steps=100
   $P export "$W/runs/$2/last" "models/robosuite_pick_place/pick_place_$1"
 }
@@ -92,6 +92,22 @@ for o in $OBJECTS; do
       # once more, with the object's own full-start-bin demonstrations among those segments
       fine_tune "$o" "pick_place_${o}_clutter" "${kept}$W/clutter_keep12_$o/pick_place_$o" \
         "$representation"
+    fi
+    if [ "$o" = can ]; then
+      # the expert takes over where the can skill's hand drifts off the can (two recordings, as
+      # shipped), then 3/4 of the steps on those, the full-start-bin demonstrations and the
+      # first recording's segments (the shipped skill saw its first 80 episodes)
+      for c in 110000:150 130000:50; do
+        [ -d "$W/corrections_can_${c%:*}" ] || .venv/bin/python -P \
+          scripts/record_robosuite_corrections.py models/robosuite_pick_place/pick_place_can \
+          --out "$W/corrections_can_${c%:*}" --episodes "${c#*:}" --seed "${c%:*}" --drift 0.025
+        [ -d "$W/corrections_keep12_can_${c%:*}" ] || $P segment "$W/corrections_can_${c%:*}" \
+          --pddl pddl/robosuite_pick_place --from-oracle \
+          --output-dir "$W/corrections_keep12_can_${c%:*}" --min-hold 2 --keep-after 12
+      done
+      fine_tune can pick_place_can_corrections "$W/skills_keep12_50000/pick_place_can, \
+$W/clutter_keep12_can/pick_place_can, $W/corrections_keep12_can_110000/pick_place_can, \
+$W/corrections_keep12_can_130000/pick_place_can" "$representation" $((3 * STEPS / 4))
     fi
   fi
 done
