@@ -11,7 +11,7 @@ before it drifts are skipped: only the states the skill goes wrong from are corr
 corrections do not contradict the demonstrations where the skill is on course.
 
     MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python -P scripts/record_robosuite_corrections.py \
-        models/robosuite_pick_place/pick_place_can --out runs/corrections_can --episodes 60
+        models/robosuite_pick_place/pick_place_can --out runs/corrections_can --episodes 150
 """
 
 import argparse
@@ -82,9 +82,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("skill", type=Path, help="checkpoint folder of a pick_place_<o> skill")
     parser.add_argument("--out", type=Path, required=True, help="new dataset folder")
-    parser.add_argument("--episodes", type=int, default=60)
+    parser.add_argument("--episodes", type=int, default=150)
     parser.add_argument("--seed", type=int, default=110_000)
-    parser.add_argument("--drift", type=float, default=0.02,
+    parser.add_argument("--drift", type=float, default=0.025,
                         help="m off the object in the plane, below the approach, that counts")
     parser.add_argument("--stall", type=int, default=150,
                         help="steps without a grasp after which the expert takes over anyway")
