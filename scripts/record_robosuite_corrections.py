@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.inference import load_policy
+from sim_bridge.envs.robosuite_tasks import PickPlaceEnv
 from sim_bridge.experts.demo_writer import demo_features, write_demos
 from sim_bridge.experts.robosuite_tasks import (
     PREDICATE_KEY,
@@ -29,7 +30,7 @@ from sim_bridge.experts.robosuite_tasks import (
     demonstration,
 )
 
-OBJECTS = ("milk", "bread", "cereal", "can")
+OBJECTS = PickPlaceEnv.objects
 DRIFT_STEPS = 3  # steps in a row off the object before the hand counts as drifting
 APPROACH_HEIGHT = 0.12  # m above the object's centre: below it the hand should be over it
 ATTEMPTS_PER_EPISODE = 40  # most lead-ins grasp without drifting and are skipped

@@ -8,8 +8,9 @@
 # their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
 # for 3/8 of the steps on segments that keep 12 frames past their end, then bread and can
 # once more with the expert's demonstrations of that object alone from a full start bin
-# added; can last of all with DAgger-style corrections from its own drift), absolute (all four plain, steps as given) or offset_delta (each skill's object seen
-# from the hand, delta hand targets, the gripper command absolute); the levers' numbers are in
+# added; can last of all with DAgger-style corrections from its own drift), absolute (all
+# four plain, steps as given) or offset_delta (each skill's object seen from the hand, delta
+# hand targets, the gripper command absolute); the levers' numbers are in
 # models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
 # first, which never leaves a short object's skill a scene with tall ones still to move).
