@@ -8,9 +8,9 @@
 # their box's heading, can trains on, resumed to twice the steps, and each is then fine-tuned
 # for 3/8 of the steps on segments that keep 12 frames past their end, then bread and can
 # once more with the expert's demonstrations of that object alone from a full start bin
-# added; can last of all with DAgger-style corrections from its own drift), absolute (all
-# four plain, steps as given) or offset_delta (each skill's object seen from the hand, delta
-# hand targets, the gripper command absolute); the levers' numbers are in
+# added; milk, bread and can last of all with DAgger-style corrections from their own
+# drift), absolute (all four plain, steps as given) or offset_delta (each skill's object seen
+# from the hand, delta hand targets, the gripper command absolute); the levers' numbers are in
 # models/.../MODEL_CARD.md.
 # The demonstrations handle the four objects in random order (the expert's default is tallest
 # first, which never leaves a short object's skill a scene with tall ones still to move).
@@ -26,6 +26,9 @@ SEEDS="50000 60000 70000"
 # the objects whose skills gained from demonstrations of them alone in a full start bin (milk's
 # and cereal's did not: MODEL_CARD.md), and the seed of each recording
 declare -A CLUTTER_SEED=([bread]=80000 [can]=90000)
+# the objects whose skills gained from DAgger-style corrections of their own drift, and the
+# seed of each one's first recording (the second is 130000 for all)
+declare -A CORRECTIONS_SEED=([milk]=110000 [bread]=120000 [can]=110000)
 export MUJOCO_GL=${MUJOCO_GL:-egl} OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
 # fine_tune OBJECT RUN_NAME DATASETS REPRESENTATION [STEPS]: from the exported skill (default
@@ -94,21 +97,24 @@ for o in $OBJECTS; do
       fine_tune "$o" "pick_place_${o}_clutter" "${kept}$W/clutter_keep12_$o/pick_place_$o" \
         "$representation"
     fi
-    if [ "$o" = can ]; then
-      # the expert takes over where the can skill's hand drifts off the can (two recordings, as
-      # shipped), then 3/4 of the steps on those, the full-start-bin demonstrations and the
-      # first recording's segments (the shipped skill saw its first 80 episodes)
-      for c in 110000:150 130000:50; do
-        [ -d "$W/corrections_can_${c%:*}" ] || .venv/bin/python -P \
-          scripts/record_robosuite_corrections.py models/robosuite_pick_place/pick_place_can \
-          --out "$W/corrections_can_${c%:*}" --episodes "${c#*:}" --seed "${c%:*}" --drift 0.025
-        [ -d "$W/corrections_keep12_can_${c%:*}" ] || $P segment "$W/corrections_can_${c%:*}" \
+    if [ -n "${CORRECTIONS_SEED[$o]:-}" ]; then
+      # the expert takes over where the skill's hand drifts off its object (two recordings, as
+      # shipped), then 3/4 of the steps on those, the first recording's segments (the shipped
+      # skills saw its first 80 episodes) and for can its full-start-bin demonstrations
+      corrected=""
+      for c in "${CORRECTIONS_SEED[$o]}:150" 130000:50; do
+        [ -d "$W/corrections_${o}_${c%:*}" ] || .venv/bin/python -P \
+          scripts/record_robosuite_corrections.py "models/robosuite_pick_place/pick_place_$o" \
+          --out "$W/corrections_${o}_${c%:*}" --episodes "${c#*:}" --seed "${c%:*}" --drift 0.025
+        [ -d "$W/corrections_keep12_${o}_${c%:*}" ] || $P segment "$W/corrections_${o}_${c%:*}" \
           --pddl pddl/robosuite_pick_place --from-oracle \
-          --output-dir "$W/corrections_keep12_can_${c%:*}" --min-hold 2 --keep-after 12
+          --output-dir "$W/corrections_keep12_${o}_${c%:*}" --min-hold 2 --keep-after 12
+        corrected="$corrected, $W/corrections_keep12_${o}_${c%:*}/pick_place_$o"
       done
-      fine_tune can pick_place_can_corrections "$W/skills_keep12_50000/pick_place_can, \
-$W/clutter_keep12_can/pick_place_can, $W/corrections_keep12_can_110000/pick_place_can, \
-$W/corrections_keep12_can_130000/pick_place_can" "$representation" $((3 * STEPS / 4))
+      clutter=""
+      [ "$o" != can ] || clutter=", $W/clutter_keep12_can/pick_place_can"
+      fine_tune "$o" "pick_place_${o}_corrections" \
+        "$W/skills_keep12_50000/pick_place_$o$clutter$corrected" "$representation" $((3 * STEPS / 4))
     fi
   fi
 done
