@@ -85,3 +85,22 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
                 process.interrupt(timeout=30.0)
     assert processes[0].proc.returncode == 0 and processes[2].proc.returncode == 0
     assert os.path.exists(checkpoint)
+
+
+def test_a_graph_client_takes_no_remap_rules_from_its_launch_arguments(monkeypatch):
+    """`pacts compose-eval ... models:=DIR` hands its NAME:=VALUE words to the launch file; rclpy
+    reading them from sys.argv would remap the client's own names (here chatter -> elsewhere)."""
+    use_test_domain()
+    import rclpy
+    from pacts_ros.graph_client import init_client_context
+    from pacts_ros.interfaces import msg_type
+
+    monkeypatch.setattr(sys, "argv", ["pacts", "compose-eval", "chatter:=elsewhere"])
+    init_client_context()
+    try:
+        probe = rclpy.create_node("argv_probe")
+        publisher = probe.create_publisher(msg_type("std_msgs/msg/String"), "chatter", 1)
+        assert publisher.topic_name == "/chatter"
+        probe.destroy_node()
+    finally:
+        rclpy.shutdown()

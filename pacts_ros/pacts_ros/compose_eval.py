@@ -149,7 +149,7 @@ def run_compose_eval(args: argparse.Namespace) -> int:
     import rclpy
 
     from pacts_ros.demo import SCENARIOS, start_stack, stop_stack
-    from pacts_ros.graph_client import GraphClient, Trigger
+    from pacts_ros.graph_client import GraphClient, Trigger, init_client_context
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -158,7 +158,7 @@ def run_compose_eval(args: argparse.Namespace) -> int:
         scenario["launch"], ["camera:=false", "container:=true", *args.launch_args],
         out / "launch.log"
     )
-    rclpy.init()
+    init_client_context()
     client = GraphClient(scenario["skills"])
     client.reset_state_client = client.create_client(Trigger, "/planner/reset_state")
     rows: list[dict] = []

@@ -122,7 +122,7 @@ def run_demo(
 ) -> dict:
     import rclpy
 
-    from pacts_ros.graph_client import GraphClient
+    from pacts_ros.graph_client import GraphClient, init_client_context
     from pacts_ros.recording import RunRecording
 
     out.mkdir(parents=True, exist_ok=True)
@@ -133,7 +133,7 @@ def run_demo(
         shutil.rmtree(bag_path)
     stack = start_stack(scenario["launch"], [f"seed:={seed}", *launch_args], out / "launch.log")
     print(f"stack starting (log: {out / 'launch.log'})", flush=True)
-    rclpy.init()
+    init_client_context()
     recording = RunRecording(out / "run.rrd", "pacts_demo") if record else None
     client = GraphClient(
         scenario["skills"],

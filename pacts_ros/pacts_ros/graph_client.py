@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -23,6 +24,12 @@ SetGoal = msg_type("pacts_interfaces/srv/SetGoal")
 Perturb = msg_type("pacts_interfaces/srv/Perturb")
 Trigger = msg_type("std_srvs/srv/Trigger")
 SetBool = msg_type("std_srvs/srv/SetBool")
+
+def init_client_context() -> None:
+    """Starts rclpy for a client whose command line holds the stack's launch arguments: rclpy
+    would read one such as models:=DIR from sys.argv as a remap rule of this process's."""
+    rclpy.init(args=[])
+
 
 STATE_NAMES = {0: "IDLE", 1: "PLANNING", 2: "EXECUTING", 3: "SUCCEEDED", 4: "FAILED", 5: "CANCELED"}
 TERMINAL = {3, 4, 5}
