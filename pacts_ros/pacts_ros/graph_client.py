@@ -25,14 +25,14 @@ Perturb = msg_type("pacts_interfaces/srv/Perturb")
 Trigger = msg_type("std_srvs/srv/Trigger")
 SetBool = msg_type("std_srvs/srv/SetBool")
 
+STATE_NAMES = {0: "IDLE", 1: "PLANNING", 2: "EXECUTING", 3: "SUCCEEDED", 4: "FAILED", 5: "CANCELED"}
+TERMINAL = {3, 4, 5}
+
+
 def init_client_context() -> None:
     """Starts rclpy for a client whose command line holds the stack's launch arguments: rclpy
     would read one such as models:=DIR from sys.argv as a remap rule of this process's."""
     rclpy.init(args=[])
-
-
-STATE_NAMES = {0: "IDLE", 1: "PLANNING", 2: "EXECUTING", 3: "SUCCEEDED", 4: "FAILED", 5: "CANCELED"}
-TERMINAL = {3, 4, 5}
 
 
 @dataclass
