@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -32,7 +33,7 @@ from ros_testing import (
     wait_until,
 )
 
-from pacts_ros import cli, cli_action
+from pacts_ros import cli
 
 String = msg_type("std_msgs/msg/String")
 Observation = msg_type("pacts_interfaces/msg/Observation")
@@ -101,6 +102,11 @@ class Producer(Node):
             return ExecuteGoal.Result(success=False, message="canceled")
         # Feedback sent before the client's feedback reader is known would be lost.
         wait_until(lambda: self.count_subscribers(FEEDBACK_TOPIC) > 0, 10)
+        if goal == "late feedback":  # the order a loaded graph can deliver: the result first
+            threading.Timer(0.1, handle.publish_feedback, [ExecuteGoal.Feedback(
+                state=PlanStatus.SUCCEEDED, message="after the result")]).start()
+            handle.succeed()
+            return ExecuteGoal.Result(success=True, message="late")
         for step, skill in enumerate(["pack_red", "pack_blue"]):
             handle.publish_feedback(ExecuteGoal.Feedback(
                 state=PlanStatus.EXECUTING, plan=["pack_red", "pack_blue"], step=step,
@@ -387,29 +393,11 @@ def test_action_send_goal_prints_feedback_result_and_status(producer, capsys):
     assert code == 1 and "ExecuteGoal_Goal has no field 'gol'; its fields are: goal" in err
 
 
-class LateFeedbackExecutor:
-    """A mock executor, named as such: it delivers one feedback 0.15 s after the result, the
-    order the graph can produce under load (CI saw it) but not on demand."""
-
-    def __init__(self, heard: list[float]) -> None:
-        self.heard, self.start, self.delivered = heard, time.monotonic(), False
-
-    def spin_once(self, timeout_sec: float) -> None:
-        time.sleep(timeout_sec)
-        if not self.delivered and time.monotonic() - self.start > 0.15:
-            self.delivered, self.heard[0] = True, time.monotonic()
-
-
-class MockNode:
-    def __init__(self, executor: LateFeedbackExecutor) -> None:
-        self.executor = executor
-
-
-def test_send_goal_waits_for_feedback_that_comes_in_after_the_result():
-    heard = [time.monotonic()]
-    executor = LateFeedbackExecutor(heard)
-    cli_action._drain_feedback(MockNode(executor), heard)
-    assert executor.delivered
+def test_send_goal_prints_feedback_that_comes_in_after_the_result(producer, capsys):
+    code, out, _ = run(capsys, "action", "send_goal", "/cli/execute",
+                       "pacts_interfaces/action/ExecuteGoal", "{goal: late feedback}", "-f")
+    assert code == 0 and "message: after the result\n" in out
+    assert out.index("message: after the result") < out.index("Result:")
 
 
 def test_action_send_goal_cancels_the_goal_on_ctrl_c(producer):

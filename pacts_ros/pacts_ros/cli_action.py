@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import uuid
 from typing import Any
 
 from action_msgs.msg import GoalStatus
@@ -14,6 +15,8 @@ from rclpy.action.graph import (
     get_action_names_and_types,
     get_action_server_names_and_types_by_node,
 )
+from rclpy.qos import QoSProfile
+from unique_identifier_msgs.msg import UUID
 
 from .cli_common import (
     CliError,
@@ -117,6 +120,20 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
     stampers = set_message_fields(goal, parse_yaml_values(args.goal, "the goal"))
     with cli_node("send_goal") as node:
         client = ActionClient(node, action, name)
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        heard = [time.monotonic()]  # when feedback last came in
+
+        def print_feedback(message: Any) -> None:
+            if bytes(message.goal_id.uuid) == bytes(goal_id.uuid):
+                heard[0] = time.monotonic()
+                print(f"Feedback:\n    {message_to_yaml(message.feedback)}", flush=True)
+
+        # rclpy drops a goal's feedback callback once its result is in, so feedback sent just
+        # before the result (which may arrive after it) would be lost: read the topic directly.
+        reader = (node.create_subscription(action.Impl.FeedbackMessage,
+                                           f"{name}/_action/feedback", print_feedback,
+                                           QoSProfile(depth=100))
+                  if args.feedback else None)
         handle = None
         try:
             print("Waiting for an action server to become available...", flush=True)
@@ -125,14 +142,7 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
                                f"(waited {args.wait:g} s)")
             stamp_now(stampers)
             print(f"Sending goal:\n     {message_to_yaml(goal)}", flush=True)
-            heard = [time.monotonic()]  # when feedback last came in
-
-            def print_feedback(message: Any) -> None:
-                heard[0] = time.monotonic()
-                print(f"Feedback:\n    {message_to_yaml(message.feedback)}", flush=True)
-
-            feedback = print_feedback if args.feedback else None
-            handle = wait_future(node, client.send_goal_async(goal, feedback), 10.0,
+            handle = wait_future(node, client.send_goal_async(goal, goal_uuid=goal_id), 10.0,
                                  f"the goal sent to {name}")
             if not handle.accepted:
                 print("Goal was rejected.", flush=True)
@@ -142,7 +152,7 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
             result = wait_future(node, handle.get_result_async(), args.timeout,
                                  f"the result of the goal sent to {name}")
             handle = None  # done: nothing to cancel any more
-            if args.feedback:  # feedback sent just before the result can come in after it
+            if reader is not None:
                 _drain_feedback(node, heard)
             print(f"Result:\n    {message_to_yaml(result.result)}", flush=True)
             print(f"Goal finished with status: {STATUS_NAMES.get(result.status, result.status)}",
@@ -153,6 +163,8 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
                                                         GoalStatus.STATUS_EXECUTING,
                                                         GoalStatus.STATUS_UNKNOWN):
                 _cancel(node, handle)
+            if reader is not None:
+                node.destroy_subscription(reader)
             client.destroy()
 
 
