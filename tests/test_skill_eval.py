@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.evaluation.skill_eval import (
+    SkillEpisode,
+    effect_lag,
     evaluate_skill,
     perturbation_seen,
     perturbation_summary,
@@ -109,6 +111,23 @@ def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():
     assert 0.8 < late["belief_macro_f1"] < 1.0
     still = evaluate(ButtonPresser(move=False))
     assert still["success_rate"] == 0.0 and np.isnan(still["mean_steps_success"])
+
+
+def test_the_effect_lag_counts_steps_from_the_oracle_to_the_beliefs_showing_the_effects():
+    assert evaluate(ButtonPresser(), hold=6)["effect_lag_steps"] == [0, 0, 0]
+    # Atom 0 must become true, atom 1 false. The oracle shows both from row 2 on (a flicker at
+    # row 0 does not count: only the final run does).
+    oracle = np.array([[1, 0], [0, 0], [1, 0], [1, 0], [1, 0], [1, 0]], bool)
+    targets = [(0, True), (1, False)]
+
+    def lag(belief_rows):
+        beliefs = np.array(belief_rows, float)
+        return effect_lag(SkillEpisode(True, 6, beliefs, oracle), targets)
+
+    assert lag([[0, 0], [0, 0], [0, 0], [0.9, 0.2], [1, 0], [1, 0]]) == 1
+    assert lag([[0, 0], [0.6, 0], [0.8, 0], [1, 0], [1, 0], [1, 0]]) == -1
+    assert lag([[0, 0], [0, 0], [1, 0], [1, 0], [1, 0.7], [1, 0]]) == 3
+    assert lag([[0, 0], [0, 0], [1, 0], [1, 0], [1, 0], [0.4, 0]]) is None
 
 
 def test_stopping_on_beliefs_fails_a_skill_that_never_believes_it_is_done():

@@ -44,7 +44,10 @@ def samples_against_expert(policy, states: np.ndarray, actions: np.ndarray, t: i
 
 def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bool]]:
     """(index into the env's predicate vector, wanted value) for each effect atom."""
-    names = list(env.unwrapped.predicate_names)
+    return effect_targets_of(list(env.unwrapped.predicate_names), effects)
+
+
+def effect_targets_of(names: list[str], effects: dict[str, bool]) -> list[tuple[int, bool]]:
     return [(names.index(atom), value) for atom, value in effects.items()]
 
 
@@ -203,6 +206,10 @@ def evaluate_skill(
         "belief_accuracy": pooled.accuracy,
         "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
     }
+    lags = [effect_lag(e, effect_targets_of(names, effects)) for e in episodes if e.success]
+    seen = [lag for lag in lags if lag is not None]
+    result["effect_lag_steps"] = lags
+    result["effect_lag_steps_median"] = float(np.median(seen)) if seen else None
     if all(e.best_coverage for e in episodes):
         result["best_coverage"] = best_coverage_summary(episodes)
     perturb = episode_kwargs.get("perturb")
@@ -220,6 +227,24 @@ def best_coverage_summary(episodes: list[SkillEpisode]) -> dict:
         mean, se = mean_se(values)
         summary[block] = {"mean": mean, "se": se, "per_episode": [round(v, 4) for v in values]}
     return summary
+
+
+def effect_lag(episode: SkillEpisode, targets: list[tuple[int, bool]]) -> int | None:
+    """Steps from when the oracle shows the effects for good (to the episode's end) to when the
+    beliefs (>= 0.5) do, negative when they believed it early; None if they do not show them
+    at the end. How late a planner reading the beliefs learns that a step is done."""
+    oracle = [effects_hold(row, targets) for row in episode.oracle]
+    believed = [effects_hold(row >= 0.5, targets) for row in episode.beliefs]
+    if not oracle or not (oracle[-1] and believed[-1]):
+        return None
+    return _final_run_start(believed) - _final_run_start(oracle)
+
+
+def _final_run_start(flags: list[bool]) -> int:
+    start = len(flags)
+    while start > 0 and flags[start - 1]:
+        start -= 1
+    return start
 
 
 def perturbation_followable(episode: SkillEpisode) -> bool:
