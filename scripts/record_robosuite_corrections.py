@@ -50,12 +50,25 @@ def drifting(offset: np.ndarray, drift: float) -> bool:
     return bool(offset[2] < APPROACH_HEIGHT and np.linalg.norm(offset[:2]) > drift)
 
 
+def footprint_offset(offset: np.ndarray, footprint_yaw: float, half_extents: np.ndarray
+                     ) -> np.ndarray:
+    """The hand's offset in the footprint's frame with the slack of a long footprint taken
+    out: along each axis, how far it lies beyond the span a grasp across the short side may
+    slide over (half extent minus the shorter one). Its length is unchanged for a square."""
+    c, s = np.cos(footprint_yaw), np.sin(footprint_yaw)
+    local = np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]])
+    slack = half_extents[:2] - half_extents[:2].min()
+    return np.array([*(np.sign(local) * np.maximum(np.abs(local) - slack, 0.0)), offset[2]])
+
+
 class LeadIn:
     """Runs the learned skill in receding horizon until its hand drifts off the object."""
 
-    def __init__(self, policy, name: str, drift: float, stall: int, execute_steps: int):
+    def __init__(self, policy, name: str, drift: float, stall: int, execute_steps: int,
+                 footprint: bool = False):
         self.policy, self.name = policy, name
         self.drift, self.stall, self.execute_steps = drift, stall, execute_steps
+        self.footprint = footprint
 
     def __call__(self, env, obs, seed: int):
         u = env.unwrapped
@@ -72,6 +85,9 @@ class LeadIn:
                 if u.grasped(self.name) or u.placed(self.name):
                     return None  # on course: nothing to correct
                 offset = u.eef_position() - u.object_position(self.name)
+                if self.footprint:
+                    offset = footprint_offset(offset, u.object_footprint_yaw(self.name),
+                                              u.object_half_extents(self.name))
                 off = off + 1 if drifting(offset, self.drift) else 0
                 if hand_over_at is None and (off >= DRIFT_STEPS or steps >= self.stall):
                     hand_over_at = steps + extra
@@ -87,6 +103,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=110_000)
     parser.add_argument("--drift", type=float, default=0.025,
                         help="m off the object in the plane, below the approach, that counts")
+    parser.add_argument("--footprint", action="store_true",
+                        help="measure the drift beyond the slack of a long footprint (a box "
+                        "grasped across its short side may be held off-centre along its long one)")
     parser.add_argument("--stall", type=int, default=150,
                         help="steps without a grasp after which the expert takes over anyway")
     parser.add_argument("--execute-steps", type=int, default=8)
@@ -98,7 +117,8 @@ def main() -> int:
                      f"{[f'pick_place_{o}' for o in OBJECTS]}")
     if args.drift <= 0 or args.stall < 1:
         parser.error("--drift must be positive and --stall at least 1")
-    lead_in = LeadIn(policy, name, args.drift, args.stall, args.execute_steps)
+    lead_in = LeadIn(policy, name, args.drift, args.stall, args.execute_steps,
+                     footprint=args.footprint)
     expert = RobosuiteExpert(seed=args.seed, config=RobosuiteExpertConfig())
     write_demos(
         args.out, env_id="PACTS/RobosuitePickPlace-v0", name="robosuite_pick_place",

@@ -407,6 +407,23 @@ def test_an_expert_demonstration_takes_over_from_a_lead_in(pick_place):
                          lead_in=lambda env, obs: None) is None
 
 
+def test_a_long_footprint_lets_the_hand_slide_along_its_long_side_before_it_drifts():
+    sys.path.insert(0, "scripts")
+    from record_robosuite_corrections import drifting, footprint_offset
+
+    square, box = np.array([0.02, 0.02, 0.08]), np.array([0.015, 0.05, 0.075])
+    offset = np.array([0.03, -0.02, 0.05])
+    assert np.isclose(np.linalg.norm(footprint_offset(offset, 0.7, square)),
+                      np.linalg.norm(offset))
+    # The box's long side along world y: 4 cm off along it is 0.5 cm beyond its slack of 3.5.
+    along = footprint_offset(np.array([0.0, -0.04, 0.05]), 0.0, box)
+    assert np.allclose(along, [0.0, -0.005, 0.05]) and not drifting(along, 0.025)
+    assert drifting(footprint_offset(np.array([0.03, 0.0, 0.05]), 0.0, box), 0.025)
+    # Turned a quarter, the same box has its long side along world x.
+    assert np.allclose(footprint_offset(np.array([0.04, 0.0, 0.05]), np.pi / 2, box),
+                       [0.0, -0.005, 0.05])
+
+
 def test_corrections_start_where_the_learned_skill_drifts(tmp_path):
     """scripts/record_robosuite_corrections.py with a drift of 1 mm: the expert takes over as
     soon as the shipped can skill's hand is below the approach height (0-16 steps later), so
