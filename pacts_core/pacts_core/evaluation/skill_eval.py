@@ -206,7 +206,8 @@ def evaluate_skill(
         "belief_accuracy": pooled.accuracy,
         "f1_per_predicate_pooled": dict(zip(names, pooled.f1_per_predicate, strict=True)),
     }
-    lags = [effect_lag(e, effect_targets_of(names, effects)) for e in episodes if e.success]
+    targets = effect_targets_of(names, effects)
+    lags = [effect_lag(e, targets) for e in episodes if e.success]
     seen = [lag for lag in lags if lag is not None]
     result["effect_lag_steps"] = lags
     result["effect_lag_steps_median"] = float(np.median(seen)) if seen else None
