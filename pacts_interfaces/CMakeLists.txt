@@ -38,6 +38,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PredicateState.msg"
   "msg/PredicateBeliefs.msg"
   "msg/PlanStatus.msg"
+  "msg/Lease.msg"
+  "msg/ManagedNodes.msg"
   "srv/SetGoal.srv"
   "srv/Perturb.srv"
   "action/ExecuteGoal.action"

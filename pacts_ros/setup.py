@@ -29,6 +29,7 @@ setup(
             "skill_node = pacts_ros.nodes.skill_node:main",
             "planner_node = pacts_ros.nodes.planner_node:main",
             "component_container = pacts_ros.nodes.component_container:main",
+            "lifecycle_manager = pacts_ros.nodes.lifecycle_manager:main",
             "pacts-demo = pacts_ros.demo:main",
         ],
         "pacts.commands": ["compose-eval = pacts_ros.compose_eval:register"],
@@ -36,6 +37,7 @@ setup(
         "rclpy_components": [
             "SkillNode = pacts_ros.nodes.skill_node:SkillNode",
             "PlannerNode = pacts_ros.nodes.planner_node:PlannerNode",
+            "LifecycleManager = pacts_ros.nodes.lifecycle_manager:LifecycleManager",
         ],
     },
 )

@@ -170,6 +170,64 @@ def stubborn():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     print("stubborn up", flush=True)
     time.sleep(60)
+
+
+def goal_server():
+    """An ExecuteGoal server at /fake/execute that accepts goals and never ends them."""
+    import rclpy
+    from pacts_interfaces.action import ExecuteGoal
+    from rclpy.action import ActionServer
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    async def forever(handle):
+        while True:
+            time.sleep(0.05)
+
+    rclpy.init(args=sys.argv)
+    node = Node("goal_server")
+    ActionServer(node, ExecuteGoal, "/fake/execute", execute_callback=forever)
+    print("goal server up", flush=True)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+def make_raiser():
+    """A component class whose timer raises on its third tick (a container loads it)."""
+    from rclpy.node import Node
+
+    class Raiser(Node):
+        def __init__(self, **options):
+            super().__init__("raiser", **options)
+            self.ticks = 0
+            self.create_timer(0.1, self.tick)
+
+        def tick(self):
+            self.ticks += 1
+            if self.ticks == 3:
+                raise RuntimeError("raiser broke on purpose")
+
+    return Raiser
+
+
+def make_talker_component():
+    from rclpy.node import Node
+
+    class QuietTalker(Node):
+        def __init__(self, **options):
+            super().__init__("quiet_talker", **options)
+
+    return QuietTalker
+
+
+def __getattr__(name):  # entry points load these classes by attribute
+    if name == "Raiser":
+        return make_raiser()
+    if name == "QuietTalker":
+        return make_talker_component()
+    raise AttributeError(name)
 '''
 
 
@@ -180,9 +238,11 @@ def make_fake_package(root: Path) -> dict[str, str]:
     dist = root / f"{FAKE_PACKAGE}-0.1.dist-info"
     dist.mkdir(exist_ok=True)
     (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {FAKE_PACKAGE}\nVersion: 0.1\n")
-    scripts = ("hello", "talker", "crasher", "stubborn")
+    scripts = ("hello", "talker", "crasher", "stubborn", "goal_server")
+    components = ("Raiser", "QuietTalker")
     (dist / "entry_points.txt").write_text(
-        "[console_scripts]\n" + "".join(f"{s} = {FAKE_PACKAGE}:{s}\n" for s in scripts))
+        "[console_scripts]\n" + "".join(f"{s} = {FAKE_PACKAGE}:{s}\n" for s in scripts)
+        + "[rclpy_components]\n" + "".join(f"{c} = {FAKE_PACKAGE}:{c}\n" for c in components))
     return {"PYTHONPATH": os.pathsep.join(p for p in (str(root), os.environ.get("PYTHONPATH"))
                                           if p)}
 

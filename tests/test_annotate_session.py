@@ -227,8 +227,16 @@ def test_sheets_hold_every_frame_in_a_grid(data):
         sheets.layout(0, "observation.state")
 
 
+PAGE = "http://127.0.0.1:8000"  # where the page is served from: a loopback Host and Origin
+
+
+def page_client(app) -> TestClient:
+    """A client as the page is one: loopback Host, its own Origin on every request."""
+    return TestClient(app, base_url=PAGE, headers={"Origin": PAGE})
+
+
 def test_server_errors_are_json_on_the_page_and_in_the_log(session, caplog):
-    client = TestClient(create_app(session))
+    client = page_client(create_app(session))
     assert client.get("/api/session").json()["domain"] == "cube_packing"
     with caplog.at_level(logging.WARNING, logger="pacts.annotate"):
         response = client.post(
@@ -236,7 +244,8 @@ def test_server_errors_are_json_on_the_page_and_in_the_log(session, caplog):
         )
     assert response.status_code == 400 and "unknown predicate" in response.json()["error"]
     assert "unknown predicate" in caplog.text
-    assert client.post("/api/episodes/0/atoms", content=b"{").json()["error"] == (
+    assert client.post("/api/episodes/0/atoms", content=b"{",
+                       headers={"Content-Type": "application/json"}).json()["error"] == (
         "request body is not JSON"
     )
     assert (
@@ -250,11 +259,34 @@ def test_server_errors_are_json_on_the_page_and_in_the_log(session, caplog):
     assert bad_key.status_code == 400 and "not a video feature" in bad_key.json()["error"]
     sheet = client.get(f"/api/episodes/0/video/{CAMERA}/sheet/0.jpg")
     assert sheet.headers["content-type"] == "image/jpeg"
-    assert client.post("/api/undo").json() == {"episode": None}
+    assert client.post("/api/undo", json={}).json() == {"episode": None}
+
+
+@pytest.mark.parametrize("base, headers, body, problem", [
+    ("http://evil.example:8000", {"Origin": "http://evil.example:8000"}, {},
+     "Host 'evil.example:8000' is not"),  # DNS rebinding: a foreign name resolving to us
+    (PAGE, {"Origin": "http://evil.example"}, {}, "must come from this page"),
+    (PAGE, {}, {}, "must come from this page"),  # no Origin: not the page's fetch
+    (PAGE, {"Origin": PAGE}, None, "must carry a JSON body"),  # a form post, no preflight
+])
+def test_foreign_hosts_and_cross_site_posts_are_refused_and_change_nothing(
+        session, base, headers, body, problem):
+    client = TestClient(create_app(session), base_url=base)
+    before = session.keyframes_path.read_bytes() if session.keyframes_path.exists() else None
+    edit = {"frame": 3, "atom": "(packed red)", "value": True}
+    as_sent = (lambda fields: {"json": fields}) if body is not None else (
+        lambda fields: {"data": {k: str(v) for k, v in fields.items()}})
+    response = client.post("/api/episodes/0/atoms", headers=headers, **as_sent(edit))
+    assert response.status_code == 403 and problem in response.json()["error"]
+    assert client.post("/api/export", headers=headers, **as_sent({})).status_code == 403
+    after = session.keyframes_path.read_bytes() if session.keyframes_path.exists() else None
+    assert after == before and session.export_progress.state == "idle"
+    if base != PAGE:
+        assert client.get("/api/session").status_code == 403
 
 
 def test_a_startup_error_is_what_every_request_answers(caplog):
-    client = TestClient(create_app(None, "demo is not a LeRobot dataset: info.json is missing"))
+    client = page_client(create_app(None, "demo is not a LeRobot dataset: info.json is missing"))
     response = client.get("/api/session")
     assert response.status_code == 409
     assert "not a LeRobot dataset" in response.json()["error"]

@@ -4,6 +4,7 @@ of this process, which live in a context of their own and are spun by a backgrou
 from __future__ import annotations
 
 import re
+import subprocess
 import sys
 import threading
 import time
@@ -451,3 +452,63 @@ def test_yaml_helpers_round_trip_every_sample_message():
         set_message_fields(chunk, {"horizon": -1})
     with pytest.raises(CliError, match="field 'header.stamp.sec' is a int32, got 'x'"):
         set_message_fields(chunk, {"header": {"stamp": {"sec": "x"}}})
+
+
+def test_send_goal_says_so_when_the_server_vanishes_mid_goal(tmp_path):
+    env = make_fake_package(tmp_path)
+    server = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "run", FAKE_PACKAGE,
+                      "goal_server"], env=env)
+    try:
+        server.wait_for_line("goal server up")
+        send = pacts_ros("action", "send_goal", "/fake/execute",
+                         "pacts_interfaces/action/ExecuteGoal", "{goal: forever}")
+        send.wait_for_line("Goal accepted with ID")
+        server.proc.kill()  # SIGKILL: no goodbye on the graph, discovery must notice
+        killed = time.monotonic()
+        code = send.proc.wait(timeout=60)
+        noticed = time.monotonic() - killed
+    finally:
+        if server.proc.poll() is None:
+            server.proc.kill()
+    time.sleep(0.2)  # the drain threads
+    assert code == 1, (send.stdout, send.stderr)
+    assert any("the action server of /fake/execute vanished while the goal ran" in line
+               for line in send.stderr), send.stderr
+    assert not [line for line in send.stderr if "Traceback" in line]
+    assert noticed < 45.0  # Fast DDS drops a silent participant after its lease (20 s)
+
+
+def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
+    use_test_domain()
+    skill = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "run", "pacts_ros",
+                     "skill_node", "--ros-args", "-r", "__node:=pack_red",
+                     "-p", "checkpoint:=models/cube_packing/pack_red"],
+                    env={"OMP_NUM_THREADS": "1"})
+    try:
+        assert wait_until(lambda: cli_run("lifecycle", "nodes").stdout == "/pack_red\n", 60.0)
+        assert cli_run("lifecycle", "nodes", "-c").stdout == "1\n"
+        assert cli_run("lifecycle", "get", "/pack_red").stdout == "unconfigured [1]\n"
+        assert cli_run("lifecycle", "get").stdout == "/pack_red: unconfigured [1]\n"
+        listing = cli_run("lifecycle", "list", "pack_red").stdout
+        assert "- configure [1]\n\tStart: unconfigured\n\tGoal: configuring\n" in listing
+        assert "- activate" not in listing  # only the transitions available now
+        assert "- activate [3]\n\tStart: inactive\n\tGoal: activating\n" in cli_run(
+            "lifecycle", "list", "pack_red", "-a").stdout
+        done = cli_run("lifecycle", "set", "/pack_red", "configure")
+        assert done.returncode == 0 and done.stdout == "Transitioning successful\n"
+        assert cli_run("lifecycle", "set", "/pack_red", "3").stdout == \
+            "Transitioning successful\n"  # by id: activate
+        assert cli_run("lifecycle", "get", "/pack_red").stdout == "active [3]\n"
+        bad = cli_run("lifecycle", "set", "/pack_red", "fly")
+        assert bad.returncode == 1 and "Unknown transition requested, available ones are:" \
+            in bad.stderr and "- deactivate [4]" in bad.stderr
+        missing = cli_run("lifecycle", "get", "/nobody")
+        assert missing.returncode == 1 and "Node not found" in missing.stderr
+    finally:
+        skill.interrupt(timeout=30.0)
+    assert skill.proc.returncode == 0
+
+
+def cli_run(*args: str):
+    return subprocess.run([sys.executable, "-P", "-m", "pacts_ros.cli", *args, "--spin-time",
+                           "2"], capture_output=True, text=True, timeout=60)

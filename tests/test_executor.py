@@ -449,3 +449,34 @@ def test_a_goal_that_already_holds_succeeds_at_once(cubes):
 def test_config_is_validated(field, value, named):
     with pytest.raises(ValueError, match=named):
         ExecutorConfig(**{field: value})
+
+
+def test_a_step_waits_for_its_skill_to_become_ready_and_names_the_absent_ones(cubes):
+    world, handles, executor = cube_setup(cubes, config=ExecutorConfig(skill_wait_s=1.0))
+    up = {"pack_red": False, "pack_yellow": False}
+    for skill in up:
+        handles[skill].ready = lambda s=skill: up[s]  # its node not yet active
+    executor.set_goal("(and (packed red) (packed yellow))", now=0.0)
+    events = executor.tick(0.0)
+    waiting = [e for e in events if e.kind is EventKind.WAITING]
+    assert len(waiting) == 1 and executor.status is PlanState.EXECUTING
+    assert "waiting for pack_red" in waiting[0].message
+    assert "not active yet: pack_red, pack_yellow" in waiting[0].message
+    assert EventKind.WAITING not in kinds(executor.tick(0.5))  # said once, not every tick
+    assert handles["pack_red"].starts == 0
+    up.update(pack_red=True, pack_yellow=True)
+    events = run(executor, world)
+    assert executor.status is PlanState.SUCCEEDED, executor.message
+    assert handles["pack_red"].starts == 1 and handles["pack_yellow"].starts == 1
+
+
+def test_a_skill_that_never_becomes_ready_ends_the_goal_naming_it(cubes):
+    world, handles, executor = cube_setup(cubes, config=ExecutorConfig(skill_wait_s=1.0))
+    handles["pack_blue"].ready = lambda: False
+    executor.set_goal("(packed blue)", now=0.0)
+    run(executor, world)
+    assert executor.status is PlanState.FAILED
+    assert executor.message == "skill pack_blue never became active within 1 s"
+    assert handles["pack_blue"].starts == 0
+    with pytest.raises(ValueError, match="skill_wait_s must be >= 0"):
+        ExecutorConfig(skill_wait_s=-1.0)

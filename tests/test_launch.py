@@ -7,6 +7,7 @@ import re
 import signal
 import sys
 import textwrap
+import time
 
 import pytest
 import rclpy
@@ -172,7 +173,10 @@ def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, 
     processes = LaunchFile(package_share("pacts_ros") / "launch" / launch, {},
                            param_dir=tmp_path).parse()
     params = {p.label.rsplit("-", 1)[0]: launched_parameters(p) for p in processes}
-    assert list(params) == ["sim_bridge", *skills, "planner"]
+    assert list(params) == ["sim_bridge", *skills, "lifecycle_manager", "planner"]
+    assert params["lifecycle_manager"]["node_names"] == skills  # brought up in this order
+    respawned = {p.label.rsplit("-", 1)[0] for p in processes if p.respawn}
+    assert respawned == {*skills, "planner"}
     assert params["sim_bridge"]["env"] == launch.split(".")[0]
     assert planner.items() <= params["planner"].items()
     for skill in skills:
@@ -216,8 +220,38 @@ def test_container_launch_holds_the_same_nodes_as_components(tmp_path, launch):
 @pytest.mark.parametrize("plugin, problem", [
     ("SkillNode", "expected '<package>::<Class>'"),
     ("no_such_pkg::X", "package 'no_such_pkg' is not installed"),
-    ("pacts_ros::Nope", "pacts_ros offers: pacts_ros::PlannerNode, pacts_ros::SkillNode"),
+    ("pacts_ros::Nope", "pacts_ros offers: pacts_ros::LifecycleManager, pacts_ros::PlannerNode, "
+                        "pacts_ros::SkillNode"),
 ])
 def test_unknown_components_are_named(plugin, problem):
     with pytest.raises(ValueError, match=re.escape(problem)):
         find_component(plugin)
+
+
+def test_a_component_whose_callback_raises_ends_its_container_and_the_launcher_names_it(
+        tmp_path):
+    use_test_domain()
+    env = make_fake_package(tmp_path)
+    path = write(tmp_path / "container.yaml", f"""
+        launch:
+        - node_container:
+            pkg: pacts_ros
+            exec: component_container
+            name: box
+            composable_node:
+            - {{pkg: {FAKE_PACKAGE}, plugin: Raiser, name: raiser}}
+            - {{pkg: {FAKE_PACKAGE}, plugin: QuietTalker, name: quiet_talker}}
+    """)
+    launch = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(path)],
+                     env=env)
+    try:
+        code = launch.proc.wait(60)
+    finally:
+        if launch.proc.poll() is None:
+            launch.proc.kill()
+    time.sleep(0.2)  # the drain threads
+    output = "\n".join(launch.stdout)
+    assert code == 1, output
+    assert "[box-1] [ERROR] [/raiser]: a callback raised; the process ends:" in output
+    assert "RuntimeError: raiser broke on purpose" in output
+    assert "[ERROR] [box-1]: process has died" in output and "exit code 1" in output

@@ -1,5 +1,5 @@
-"""The three node kinds as real processes: bad goals are refused while the planner keeps
-serving, and a skill node killed with SIGKILL mid-plan is noticed by the planner."""
+"""The node kinds as real processes: bad goals are refused while the planner keeps serving,
+and a skill node killed with SIGKILL mid-plan is noticed by the planner."""
 
 import os
 import sys
@@ -54,7 +54,8 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
              "-p", "skill:=pack_red", "-p", f"checkpoint:={checkpoint}"),
         node("pacts_ros", "planner_node", "--ros-args",
              "-p", f"skills:={skills}",
-             "-p", "skill_timeout_s:=60.0"),
+             "-p", "skill_timeout_s:=60.0", "-p", "skill_wait_s:=2.0"),
+        node("pacts_ros", "lifecycle_manager", "--ros-args", "-p", "node_names:=[pack_red]"),
     ]
     rclpy.init()
     client = GraphClient(["pack_red"])
@@ -74,16 +75,18 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
                           and client.status.active_skill == "pack_red", timeout=30.0)
         processes[1].proc.kill()  # SIGKILL the skill node mid-plan
         assert wait_until(lambda: run.ended_at is not None, timeout=30.0), run.message
-        assert any("pack_red" in m and ("not available" in m or "no beliefs" in m)
+        assert any("pack_red" in m and ("does not answer" in m or "no beliefs" in m)
                    for _, m in run.events), run.events
         assert run.state == 4  # FAILED, long before the 60 s skill timeout
+        # Nothing respawns it here: the retry waits skill_wait_s for it, then names it.
+        assert run.message == "skill pack_red never became active within 2 s", run.events
     finally:
         client.close()
         rclpy.try_shutdown()
         for process in processes:
             if process.proc.poll() is None:
                 process.interrupt(timeout=30.0)
-    assert processes[0].proc.returncode == 0 and processes[2].proc.returncode == 0
+    assert all(p.proc.returncode == 0 for p in (processes[0], *processes[2:]))
     assert os.path.exists(checkpoint)
 
 

@@ -14,6 +14,7 @@ from pacts_core.models.configs import (
 )
 from pacts_core.models.policies import make_policy
 from pacts_ros.nodes.skill_runner import SkillRunner, check_state_names
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from ros_testing import use_test_domain
 
@@ -78,9 +79,14 @@ def test_skill_node_parameters_take_effect_or_are_refused_with_a_reason(ros_cont
         "--ros-args", "-r", "__node:=pack_red", "-p", "checkpoint:=models/cube_packing/pack_red"])
     try:
         assert node.get_name() == "pack_red" and node.skill == "pack_red"
+        assert node.runner is None  # the model loads on configure, not at construction
+        assert node.set_parameters([Parameter("execute_steps", value=6)])[0].successful
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        assert node.runner.execute_steps == 6  # a value set before configure is what it uses
         assert "read-only" in refused(node, "checkpoint", "models/cube_packing/pack_blue")
         assert "execute_steps must be in [1, 16], got 17" in refused(node, "execute_steps", 17)
         assert refused(node, "threshold", 1.5)  # outside the descriptor's range
+        assert "threshold must lie in (0, 1), got 1.0" in refused(node, "threshold", 1.0)
         assert node.set_parameters([Parameter("execute_steps", value=4)])[0].successful
         assert node.runner.execute_steps == 4
         assert node.get_parameter("execute_steps").value == 4
@@ -115,3 +121,50 @@ def test_a_skill_samples_ahead_of_its_last_rows():
     assert sampled == [True, False, False, True, False, False, True]  # every 4 - 1 steps
     with pytest.raises(ValueError, match=r"sample_ahead_steps must be in \[0, 3\]"):
         SkillRunner(camera_policy(), execute_steps=4, sample_ahead=4)
+
+
+def test_a_preempted_goal_ends_with_its_own_goal_and_plan_in_the_result(ros_context):
+    """No skill node is up, so each goal waits for its skill: the first is preempted by the
+    second, by the action and by the service."""
+    from pacts_ros.interfaces import msg_type
+    from pacts_ros.nodes.planner_node import PlannerNode
+    from pacts_ros.spin import BackgroundSpin
+    from rclpy.action import ActionClient
+    from rclpy.executors import SingleThreadedExecutor
+    from ros_testing import wait_until
+
+    ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")
+    SetGoal = msg_type("pacts_interfaces/srv/SetGoal")
+    planner = PlannerNode(context=ros_context)
+    client = rclpy.create_node("preempting_client", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(planner)
+    executor.add_node(client)
+    spinner = BackgroundSpin(executor)
+    try:
+        action = ActionClient(client, ExecuteGoal, "/planner/execute_goal")
+        assert action.wait_for_server(timeout_sec=10.0)
+
+        def send(goal):
+            sent = action.send_goal_async(ExecuteGoal.Goal(goal=goal))
+            assert wait_until(sent.done, 10.0) and sent.result().accepted
+            return sent.result().get_result_async()
+
+        first = send("(packed red)")
+        assert wait_until(lambda: planner.executor_.plan == ("(pack red)",), 10.0)
+        second = send("(packed blue)")  # preempts the first
+        assert wait_until(first.done, 10.0)
+        result = first.result().result
+        assert not result.success and result.plan == ["(pack red)"]
+        assert result.message == "goal (packed red) preempted by goal (packed blue)"
+        set_goal = client.create_client(SetGoal, "/planner/set_goal")
+        answer = set_goal.call_async(SetGoal.Request(goal="(packed green)"))
+        assert wait_until(answer.done, 10.0) and answer.result().accepted
+        assert wait_until(second.done, 10.0)
+        result = second.result().result
+        assert result.plan == ["(pack blue)"]
+        assert result.message == "goal (packed blue) preempted by goal (packed green)"
+    finally:
+        spinner.stop()
+        client.destroy_node()
+        planner.destroy_node()

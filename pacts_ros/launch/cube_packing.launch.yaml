@@ -28,6 +28,8 @@ launch:
         - {name: camera, value: $(var camera)}
     - node: &pack_red
         pkg: pacts_ros
+        respawn: "true"  # a node that dies comes back (the planner retries its step)
+        respawn_delay: 1.0
         exec: skill_node
         name: pack_red
         param:
@@ -35,6 +37,8 @@ launch:
         - {name: checkpoint, value: $(var models)/pack_red}
     - node: &pack_green
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pack_green
         param:
@@ -42,6 +46,8 @@ launch:
         - {name: checkpoint, value: $(var models)/pack_green}
     - node: &pack_blue
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pack_blue
         param:
@@ -49,13 +55,23 @@ launch:
         - {name: checkpoint, value: $(var models)/pack_blue}
     - node: &pack_yellow
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pack_yellow
         param:
         - {name: skill, value: pack_yellow}
         - {name: checkpoint, value: $(var models)/pack_yellow}
+    - node: &lifecycle_manager
+        pkg: pacts_ros
+        exec: lifecycle_manager
+        name: lifecycle_manager
+        param:
+        - {name: node_names, value: [pack_red, pack_green, pack_blue, pack_yellow]}
     - node: &planner
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: planner_node
         name: planner
         param:
@@ -75,6 +91,8 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: skill_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *pack_red, plugin: SkillNode}
     - {<<: *pack_green, plugin: SkillNode}
@@ -85,6 +103,9 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: stack_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *sim_bridge, plugin: SimBridgeNode}
     - {<<: *planner, plugin: PlannerNode}
+    - {<<: *lifecycle_manager, plugin: LifecycleManager}

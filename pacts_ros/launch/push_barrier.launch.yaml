@@ -24,6 +24,8 @@ launch:
         - {name: camera, value: $(var camera)}
     - node: &open_barrier
         pkg: pacts_ros
+        respawn: "true"  # a node that dies comes back (the planner retries its step)
+        respawn_delay: 1.0
         exec: skill_node
         name: open_barrier
         param:
@@ -31,6 +33,8 @@ launch:
         - {name: checkpoint, value: $(var models)/open_barrier}
     - node: &align_t
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: align_t
         param:
@@ -38,13 +42,23 @@ launch:
         - {name: checkpoint, value: $(var models)/align_t}
     - node: &align_l
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: align_l
         param:
         - {name: skill, value: align_l}
         - {name: checkpoint, value: $(var models)/align_l}
+    - node: &lifecycle_manager
+        pkg: pacts_ros
+        exec: lifecycle_manager
+        name: lifecycle_manager
+        param:
+        - {name: node_names, value: [open_barrier, align_t, align_l]}
     - node: &planner
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: planner_node
         name: planner
         param:
@@ -59,6 +73,8 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: skill_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *open_barrier, plugin: SkillNode}
     - {<<: *align_t, plugin: SkillNode}
@@ -68,6 +84,9 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: stack_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *sim_bridge, plugin: SimBridgeNode}
     - {<<: *planner, plugin: PlannerNode}
+    - {<<: *lifecycle_manager, plugin: LifecycleManager}

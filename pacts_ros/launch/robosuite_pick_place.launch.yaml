@@ -29,6 +29,8 @@ launch:
         - {name: camera, value: $(var camera)}
     - node: &pick_place_milk
         pkg: pacts_ros
+        respawn: "true"  # a node that dies comes back (the planner retries its step)
+        respawn_delay: 1.0
         exec: skill_node
         name: pick_place_milk
         param:
@@ -36,6 +38,8 @@ launch:
         - {name: checkpoint, value: $(var models)/pick_place_milk}
     - node: &pick_place_bread
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pick_place_bread
         param:
@@ -43,6 +47,8 @@ launch:
         - {name: checkpoint, value: $(var models)/pick_place_bread}
     - node: &pick_place_cereal
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pick_place_cereal
         param:
@@ -50,13 +56,23 @@ launch:
         - {name: checkpoint, value: $(var models)/pick_place_cereal}
     - node: &pick_place_can
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: skill_node
         name: pick_place_can
         param:
         - {name: skill, value: pick_place_can}
         - {name: checkpoint, value: $(var models)/pick_place_can}
+    - node: &lifecycle_manager
+        pkg: pacts_ros
+        exec: lifecycle_manager
+        name: lifecycle_manager
+        param:
+        - {name: node_names, value: [pick_place_milk, pick_place_bread, pick_place_cereal, pick_place_can]}
     - node: &planner
         pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
         exec: planner_node
         name: planner
         param:
@@ -74,6 +90,8 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: skill_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *pick_place_milk, plugin: SkillNode}
     - {<<: *pick_place_bread, plugin: SkillNode}
@@ -84,6 +102,9 @@ launch:
     pkg: pacts_ros
     exec: component_container
     name: stack_container
+    respawn: "true"  # a raising component ends its container: all its nodes reload
+    respawn_delay: 1.0
     composable_node:
     - {<<: *sim_bridge, plugin: SimBridgeNode}
     - {<<: *planner, plugin: PlannerNode}
+    - {<<: *lifecycle_manager, plugin: LifecycleManager}

@@ -1,6 +1,6 @@
-"""`pacts-ros`: the ros2 CLI verbs (run, launch, node, topic, service, action, param, interface,
-bag) over rclpy, for machines where ros2cli and rosbag2 are absent (ROS 2 from PyPI wheels).
-Arguments and output follow ros2's, so habits and scripts carry over."""
+"""`pacts-ros`: the ros2 CLI verbs (run, launch, node, lifecycle, topic, service, action, param,
+interface, bag) over rclpy, for machines where ros2cli and rosbag2 are absent (ROS 2 from PyPI
+wheels). Arguments and output follow ros2's, so habits and scripts carry over."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from . import (
     cli_bag,
     cli_interface,
     cli_launch,
+    cli_lifecycle,
     cli_node,
     cli_param,
     cli_run,
@@ -19,9 +20,10 @@ from . import (
     cli_topic,
 )
 from .cli_common import CliError
+from .discovery import use_safe_defaults
 
-VERBS = (cli_run, cli_launch, cli_node, cli_topic, cli_service, cli_action, cli_param,
-         cli_interface, cli_bag)
+VERBS = (cli_run, cli_launch, cli_node, cli_lifecycle, cli_topic, cli_service, cli_action,
+         cli_param, cli_interface, cli_bag)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    use_safe_defaults()
     parser = build_parser()
     if len(argv) >= 3 and argv[0] == "run" and not argv[1].startswith("-"):
         # Everything after `run <package> <executable>` belongs to the executable.

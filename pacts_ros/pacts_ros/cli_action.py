@@ -149,8 +149,11 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
                 handle = None
                 return 0
             print(f"Goal accepted with ID: {bytes(handle.goal_id.uuid).hex()}\n", flush=True)
-            result = wait_future(node, handle.get_result_async(), args.timeout,
-                                 f"the result of the goal sent to {name}")
+            result = _wait_result(node, client, handle, args.timeout)
+            if result is None:
+                handle = None  # no server left to cancel it with
+                raise CliError(f"the action server of {name} vanished while the goal ran "
+                               "(did its node die?); no result")
             handle = None  # done: nothing to cancel any more
             if reader is not None:
                 _drain_feedback(node, heard)
@@ -166,6 +169,15 @@ def send_goal(args: argparse.Namespace, _extra: list[str]) -> int:
             if reader is not None:
                 node.destroy_subscription(reader)
             client.destroy()
+
+
+def _wait_result(node: Any, client: ActionClient, handle: Any, timeout: float | None) -> Any:
+    """The goal's result, or None if the server left the graph first (its node died)."""
+    future = handle.get_result_async()
+    spin_until(node, lambda: future.done() or not client.server_is_ready(), timeout)
+    if not future.done() and not client.server_is_ready():
+        return None
+    return wait_future(node, future, 0.0, "the result of the goal")
 
 
 def _drain_feedback(node: Any, heard: list[float], quiet: float = 0.3,

@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+from pacts_ros.discovery import use_safe_defaults
 from pacts_ros.paths import shared_file
 
 SCENARIOS = {
@@ -67,6 +68,9 @@ def goal_atoms(goal: str) -> list[str]:
 
 
 def start_stack(launch: str, arguments: list[str], log: Path) -> subprocess.Popen:
+    """Launch the stack on loopback and a domain of its own unless the user chose (this
+    process's client then joins the same domain)."""
+    use_safe_defaults()
     cmd = [
         sys.executable,
         "-P",

@@ -6,11 +6,15 @@ another node. The last node runs on the main thread (a one-node process is plain
 `rclpy.spin`); the others are built, spun and closed on a thread each, so a simulator's OpenGL
 context stays on the thread that made it. (rclpy's MultiThreadedExecutor busy-waits while a
 callback group is occupied.)
+
+A node whose callback raises ends the whole process with exit code 1, naming the node: a
+container never lives on with one of its components silently gone.
 """
 
 import queue
 import sys
 import threading
+import traceback
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -23,12 +27,13 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
     them; raises what a node's constructor raised (after stopping those already running)."""
     rclpy.init(args=args if args is not None else sys.argv)
     threads: list[threading.Thread] = []
+    failed: list[str] = []  # nodes whose callback raised
     node = None
     try:
         for factory in factories[:-1]:
-            threads.append(_start_on_own_thread(factory))
+            threads.append(_start_on_own_thread(factory, failed))
         node = factories[-1]()
-        rclpy.spin(node)
+        _spin(node, failed)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -37,7 +42,23 @@ def spin_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None =
             thread.join(timeout=10.0)
         if node is not None:
             _close(node)
-    return 0
+    return 1 if failed else 0
+
+
+def _spin(node: Node, failed: list[str]) -> None:
+    try:
+        rclpy.spin(node)
+    except ExternalShutdownException:
+        pass
+    except Exception:
+        _report_failure(node.get_fully_qualified_name(), failed)
+
+
+def _report_failure(name: str, failed: list[str]) -> None:
+    """Print the traceback of the exception being handled, naming the node, and note it."""
+    print(f"[ERROR] [{name}]: a callback raised; the process ends:\n{traceback.format_exc()}",
+          file=sys.stderr, flush=True)
+    failed.append(name)
 
 
 def _close(node: Node) -> None:
@@ -47,8 +68,9 @@ def _close(node: Node) -> None:
     node.destroy_node()
 
 
-def _start_on_own_thread(factory: Callable[[], Node]) -> threading.Thread:
-    """Build the node on a new thread and spin it there; raises what its constructor raised."""
+def _start_on_own_thread(factory: Callable[[], Node], failed: list[str]) -> threading.Thread:
+    """Build the node on a new thread and spin it there; raises what its constructor raised.
+    A callback that raises ends the process (rclpy shut down, the node named in `failed`)."""
     built: queue.Queue = queue.Queue(maxsize=1)
 
     def run() -> None:
@@ -64,6 +86,9 @@ def _start_on_own_thread(factory: Callable[[], Node]) -> threading.Thread:
             executor.spin()
         except ExternalShutdownException:
             pass
+        except Exception:
+            _report_failure(node.get_fully_qualified_name(), failed)
+            rclpy.try_shutdown()  # ends the main thread's spin too
         _close(node)
 
     thread = threading.Thread(target=run, daemon=True)

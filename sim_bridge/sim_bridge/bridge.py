@@ -17,6 +17,9 @@ ENV_IDS = {
 }
 
 
+HOME = "(home)"
+
+
 @dataclass
 class BridgeTick:
     """What one control step produced."""
@@ -41,6 +44,7 @@ class SimBridge:
         self.env = gym.make(ENV_IDS[env_name], obs_type="pixels_state" if camera else "state")
         self.unwrapped = self.env.unwrapped
         self.queue: deque[np.ndarray] = deque()
+        self.queue_owner = ""  # the skill whose rows are queued, or HOME for the home motion
         self.commanded_steps = 0
         self.episode = 0
         self.reset()
@@ -74,7 +78,7 @@ class SimBridge:
         )
 
     def apply_chunk(self, actions: np.ndarray, execute_steps: int,
-                    observed_step: int | None = None) -> None:
+                    observed_step: int | None = None, skill: str = "") -> None:
         """Replaces the queue with `execute_steps` rows of a chunk whose row 0 is the command
         for the step after `observed_step` (the observation it was sampled from): the rows of
         steps that ran while the chunk was computed are skipped, so a skill that samples
@@ -91,6 +95,15 @@ class SimBridge:
         late = 0 if observed_step is None else min(max(self.steps - observed_step, 0),
                                                    len(actions) - 1)
         self.queue = deque(actions[late:late + execute_steps].astype(np.float32))
+        self.queue_owner = skill
+
+    def hold(self) -> bool:
+        """Drop a skill's queued rows (not the home motion's): the robot holds its last
+        command, where it already is (gripper as it was). True when rows were dropped."""
+        if not self.queue or self.queue_owner == HOME:
+            return False
+        self.queue.clear()
+        return True
 
     def tick(self) -> BridgeTick:
         if self.queue:
@@ -106,6 +119,7 @@ class SimBridge:
         if not hasattr(self.unwrapped, "home_path"):
             return False, f"{self.env_name} has no home motion"
         self.queue = deque(self.unwrapped.home_path())
+        self.queue_owner = HOME
         return True, f"going home in {len(self.queue)} steps"
 
     def perturb(self, kind: str) -> tuple[bool, str]:

@@ -1,9 +1,15 @@
 """sim_bridge_node: the simulator standing in for the robot on the ROS graph.
 
 ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
+
+One commander: the robot applies only chunks from the skill that the planner's lease names
+(/planner/lease), and only while the lease is renewed; others are dropped and counted in
+/diagnostics. When the lease lapses or passes to another skill, the queued rows are dropped
+and the robot holds where it is (the home motion runs on).
 """
 
-from collections import OrderedDict
+import time
+from collections import Counter, OrderedDict
 
 import numpy as np
 from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
@@ -17,6 +23,7 @@ from sim_bridge.bridge import SimBridge
 Observation = msg_type("pacts_interfaces/msg/Observation")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
 ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
+Lease = msg_type("pacts_interfaces/msg/Lease")
 Perturb = msg_type("pacts_interfaces/srv/Perturb")
 Image = msg_type("sensor_msgs/msg/Image")
 Trigger = msg_type("std_srvs/srv/Trigger")
@@ -34,7 +41,13 @@ class SimBridgeNode(Node):
         camera = declare(self, "camera", False, "publish /camera/image_raw", read_only=True)
         rate = declare(self, "rate_hz", 0.0, "control rate (0: the env's own)", read_only=True,
                        bounds=(0.0, 1000.0))
+        self.lease_s = declare(self, "lease_s", 1.0, "chunks are applied only from the holder "
+                               "of a planner lease renewed within this long (0: from anyone, "
+                               "no planner needed)", read_only=True, bounds=(0.0, 60.0))
         self.bridge = SimBridge(env, seed=seed, camera=camera)
+        self.holder, self.lease_at = "", -1e9
+        self.sent_home = False  # home was asked for while the current holder held the lease
+        self.dropped: Counter[str] = Counter()  # chunks refused, by their skill field
         self.observation_pub = self.create_publisher(Observation, "/observation", 10)
         self.oracle_pub = self.create_publisher(PredicateState, "/oracle/predicates", 10)
         self.image_pub = (
@@ -43,6 +56,7 @@ class SimBridgeNode(Node):
             else None
         )
         self.create_subscription(ActionChunk, "/action", self.on_action, 10)
+        self.create_subscription(Lease, "/planner/lease", self.on_lease, 10)
         self.create_service(Trigger, "/sim_bridge/reset", self.on_reset)
         self.create_service(Perturb, "/sim_bridge/perturb", self.on_perturb)
         self.create_service(Trigger, "/sim_bridge/home", self.on_home)
@@ -56,15 +70,41 @@ class SimBridgeNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(f"{env} at {1.0 / period:.0f} Hz, seed {seed}, camera {camera}")
 
+    def commander(self) -> str | None:
+        """The skill that may command the robot now; None while no lease holds."""
+        if self.lease_s == 0.0:
+            return ""
+        fresh = time.monotonic() - self.lease_at <= self.lease_s
+        return self.holder if fresh and self.holder else None
+
+    def on_lease(self, msg) -> None:
+        if msg.holder != self.holder:
+            self.sent_home = False
+            if self.bridge.hold():
+                self.get_logger().info(f"commander {self.holder or '(none)'} -> "
+                                       f"{msg.holder or '(none)'}: its queued rows dropped")
+        self.holder, self.lease_at = msg.holder, time.monotonic()
+
     def on_action(self, msg) -> None:
+        commander = self.commander()
+        # After a home request, the commander's late chunks would cut the home motion short.
+        if commander is None or (commander and msg.skill != commander) or (
+                self.sent_home and msg.skill == self.holder):
+            self.dropped[msg.skill] += 1
+            self.get_logger().warn(f"dropped a chunk from {msg.skill!r}: the commander is "
+                                   f"{commander or '(none)'}", throttle_duration_sec=2.0)
+            return
         try:
             stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
             self.bridge.apply_chunk(action_chunk_array(msg), int(msg.execute_steps),
-                                    observed_step=self.observed_steps.get(stamp))
+                                    observed_step=self.observed_steps.get(stamp),
+                                    skill=msg.skill)
         except (MessageValidationError, ValueError) as exc:
             self.get_logger().error(f"ignored action chunk: {exc}")
 
     def on_timer(self) -> None:
+        if self.commander() is None and self.bridge.hold():
+            self.get_logger().warn(f"lease of {self.holder or '(none)'} lapsed: holding")
         self.ticks += 1
         self.publish(self.bridge.tick())
 
@@ -107,7 +147,11 @@ class SimBridgeNode(Node):
         steps, commanded = self.ticks, self.bridge.commanded_steps
         values = {"control_rate_hz": str(steps - self.counted[0]),
                   "commanded_rate_hz": str(commanded - self.counted[1]),
-                  "queued_rows": str(len(self.bridge.queue))}
+                  "queued_rows": str(len(self.bridge.queue)),
+                  "commander": self.commander() or "(none)",
+                  "dropped_chunks": str(sum(self.dropped.values())),
+                  "dropped_from": ", ".join(f"{s or '(unnamed)'}: {n}"
+                                            for s, n in sorted(self.dropped.items()))}
         self.counted = (steps, commanded)
         status = DiagnosticStatus(level=DiagnosticStatus.OK, name="sim_bridge: robot",
                                   message=self.bridge.env_name, hardware_id="sim_bridge",
@@ -122,13 +166,17 @@ class SimBridgeNode(Node):
 
     def on_home(self, request, response):
         response.success, response.message = self.bridge.home()
+        self.sent_home = response.success and self.lease_s > 0.0
         self.get_logger().info(f"home: {response.message}")
         return response
 
     def on_perturb(self, request, response):
         response.success, response.message = self.bridge.perturb(request.kind)
-        log = self.get_logger().info if response.success else self.get_logger().warn
-        log(f"perturb {request.kind!r}: {response.message}")
+        # One severity per call site: rclpy raises when a site's severity changes.
+        if response.success:
+            self.get_logger().info(f"perturb {request.kind!r}: {response.message}")
+        else:
+            self.get_logger().warn(f"perturb {request.kind!r}: {response.message}")
         return response
 
     def close(self) -> None:

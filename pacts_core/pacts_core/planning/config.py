@@ -25,6 +25,8 @@ class ExecutorConfig:
         from which no action applies.
     step_pause_s: after a step ends (its effects hold, or it failed), wait this long before
         the next starts: the time the robot's motion to its ready pose takes.
+    skill_wait_s: a step whose skill is not ready (a handle's ready() says so: its node not
+        yet up, or respawning) waits this long for it before the goal fails, naming it.
     step_order: skills that run first, in this order, wherever a plan's steps may run in
         either order (e.g. tall objects before short ones, whose grasp can topple a tall
         neighbour); the others after them, as planned.
@@ -40,6 +42,7 @@ class ExecutorConfig:
     belief_scope: str = "effects"
     rollback_failed_steps: bool = True
     step_pause_s: float = 0.0
+    skill_wait_s: float = 60.0
     step_order: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
@@ -57,6 +60,8 @@ class ExecutorConfig:
             raise ValueError(f"max_step_failures must be >= 1, got {self.max_step_failures}")
         if self.step_pause_s < 0.0:
             raise ValueError(f"step_pause_s must be >= 0, got {self.step_pause_s}")
+        if self.skill_wait_s < 0.0:
+            raise ValueError(f"skill_wait_s must be >= 0, got {self.skill_wait_s}")
         if self.belief_scope not in ("effects", "all"):
             raise ValueError(f"belief_scope must be 'effects' or 'all', got '{self.belief_scope}'")
         if not all(isinstance(s, str) and s for s in self.step_order):

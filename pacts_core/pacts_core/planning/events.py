@@ -23,6 +23,7 @@ class PlanState(IntEnum):
 class EventKind(StrEnum):
     GOAL_ACCEPTED = "goal_accepted"  # a goal was parsed and planned for
     ATOMS_CHANGED = "atoms_changed"  # the (debounced) symbolic state changed
+    WAITING = "waiting"  # a step waits for its skill to become ready (its node is not up)
     SKILL_STARTED = "skill_started"
     SKILL_STOPPED = "skill_stopped"
     STEP_SUCCEEDED = "step_succeeded"  # the active skill's effects hold

@@ -73,6 +73,7 @@ class Executor:
         self._started_at = 0.0
         self._step_start_state: State = frozenset()
         self._resume_at = 0.0
+        self._waiting_since: float | None = None  # since when the next step waits for its skill
         self._replans = 0
         self._message = ""
         self._failures: Counter[tuple[str, State]] = Counter()
@@ -186,6 +187,7 @@ class Executor:
         self._stop_active(f"preempted by goal {parsed.text}")
         self._goal, self._goal_text = parsed, parsed.text
         self._replans = 0
+        self._waiting_since = None
         self._failures.clear()
         self._set_plan(plan)
         self._status = PlanState.EXECUTING
@@ -279,7 +281,30 @@ class Executor:
             self._replan(f"{_names(broken)} do not hold")
             if self._status is not PlanState.EXECUTING:
                 return
-        self._start_step()
+        if self._skill_ready():
+            self._start_step()
+
+    def _skill_ready(self) -> bool:
+        """Is the next step's skill ready? If not, say so once and wait, up to skill_wait_s."""
+        skill = self._skill_of[self._plan[self._step].name]
+        if self._ready(skill):
+            self._waiting_since = None
+            return True
+        if self._waiting_since is None:
+            self._waiting_since = self._now
+            later = dict.fromkeys(self._skill_of[a.name] for a in self._plan[self._step:])
+            absent = [s for s in later if s == skill or not self._ready(s)]
+            self._emit(EventKind.WAITING, f"waiting for {skill} to become active (up to "
+                                          f"{self.config.skill_wait_s:g} s); not active yet: "
+                                          f"{_names(absent)}")
+        elif self._now - self._waiting_since >= self.config.skill_wait_s:
+            self._waiting_since = None
+            self._finish(PlanState.FAILED, f"skill {skill} never became active within "
+                                           f"{self.config.skill_wait_s:g} s")
+        return False
+
+    def _ready(self, skill: str) -> bool:
+        return getattr(self._handles[skill], "ready", lambda: True)()
 
     def _watch_active(self) -> None:
         state, monitor, skill = self._tracker.state, self._monitors[self._step], self._active

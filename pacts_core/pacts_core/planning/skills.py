@@ -12,7 +12,9 @@ class SkillHandle(Protocol):
     beliefs() gives the latest next-step beliefs (row 0 of the predicate-belief trajectory) for
     every predicate the skill models, as ground atom -> belief in [0, 1], or None before the
     first sample. A handle may also define fault() -> str | None: a reason why the skill
-    cannot run (e.g. its node is gone), which the executor treats as a failed step.
+    cannot run (e.g. its node is gone), which the executor treats as a failed step, and
+    ready() -> bool: whether the skill can start now (its node is up and active); a step
+    waits for its skill to be ready, up to the config's skill_wait_s.
     """
 
     def start(self) -> None: ...

@@ -5,6 +5,11 @@ ros2 service call /planner/set_goal pacts_interfaces/srv/SetGoal "{goal: '(packe
 ros2 action send_goal -f /planner/execute_goal pacts_interfaces/action/ExecuteGoal \
     "{goal: '(packed red)'}"
 
+The planner is ready when its skills are active (their lifecycle state, polled): a goal that
+comes earlier is accepted and its steps wait for their skills (`skill_wait_s`). While a skill
+runs, the planner renews its lease on /planner/lease (`heartbeat_hz`); a planner that starts
+disables every skill it finds active.
+
 One goal runs at a time. A new goal, by service or action, preempts the running one: an
 action goal that is preempted ends ABORTED with the message "preempted by goal ...". All
 callbacks run on one thread (the action's is a coroutine), so the executor needs no lock.
@@ -31,13 +36,14 @@ ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")
 Trigger = msg_type("std_srvs/srv/Trigger")
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
 PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
+Lease = msg_type("pacts_interfaces/msg/Lease")
 Header = msg_type("std_msgs/msg/Header")
 # Events after which the robot goes to its ready pose.
 HOME_AFTER = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT,
               EventKind.CANCELED)
 # Parameters that take effect while running; the others are read-only.
 LIVE = ("threshold", "debounce", "skill_timeout_s", "max_replans", "max_step_failures",
-        "step_pause_s")
+        "step_pause_s", "skill_wait_s")
 
 
 def parse_skills(text: str) -> dict[str, dict]:
@@ -76,13 +82,14 @@ class ActionGoal:
         self.handle, self.result = handle, result
         self.ended = Future()
 
-    def end(self, success: bool | None, message: str) -> None:
-        """Succeed (True), abort (False) or, for a cancel it was asked for, cancel (None)."""
+    def end(self, success: bool | None, message: str, result=None) -> None:
+        """Succeed (True), abort (False) or, for a cancel it was asked for, cancel (None);
+        `result` defaults to the executor's state now."""
         if self.ended.done():
             return
         {True: self.handle.succeed, False: self.handle.abort,
          None: self.handle.canceled}[success]()
-        self.ended.set_result(self.result(bool(success), message))
+        self.ended.set_result(result or self.result(bool(success), message))
 
 
 class PlannerNode(Node):
@@ -119,6 +126,9 @@ class PlannerNode(Node):
                                           read_only=True),
             step_pause_s=declare(self, "step_pause_s", 0.0,
                                  "wait after a step ends (the motion home)", bounds=(0.0, 60.0)),
+            skill_wait_s=declare(self, "skill_wait_s", 60.0,
+                                 "a step waits this long for its skill to become active",
+                                 bounds=(0.0, 3600.0)),
             step_order=step_order(skills),
         )
         home = declare(self, "home_service", "",
@@ -126,6 +136,9 @@ class PlannerNode(Node):
                        "/sim_bridge/home", read_only=True)
         tick_hz = declare(self, "tick_hz", 20.0, "monitoring rate", read_only=True,
                           bounds=(1.0, 1000.0))
+        heartbeat_hz = declare(self, "heartbeat_hz", 5.0, "lease renewals per second (keep "
+                               "well above 1 / the skills' lease_s)", read_only=True,
+                               bounds=(1.0, 100.0))
         self.home_client = self.create_client(Trigger, home) if home else None
         self.problem = PlanningProblem.from_files(shared_file(domain), shared_file(problem))
         self.handles = {s: RosSkillHandle(self, s, spec["node"]) for s, spec in skills.items()}
@@ -154,10 +167,14 @@ class PlannerNode(Node):
             cancel_callback=lambda _goal: CancelResponse.ACCEPT)
         self.add_on_set_parameters_callback(
             lambda params: apply_changes(params, LIVE, self.reconfigure))
+        self.lease_pub = self.create_publisher(Lease, "/planner/lease", 10)
         self.create_timer(1.0 / tick_hz, self.on_tick)
-        self.publish_status("ready")
+        self.create_timer(1.0 / heartbeat_hz, self.renew_lease)
+        self.create_timer(0.25, self.poll_skills)
+        self.all_active = False
+        self.publish_status("up; waiting for skills to become active")
         self.get_logger().info(
-            f"planner ready: {len(skills)} skills, engine {config.engine}, "
+            f"planner up: {len(skills)} skills, engine {config.engine}, "
             f"state from {config.state_source}"
             + (f", first where free: {', '.join(config.step_order)}" if config.step_order else "")
         )
@@ -174,11 +191,35 @@ class PlannerNode(Node):
             return
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
 
+    def renew_lease(self) -> None:
+        self.lease_pub.publish(Lease(header=Header(stamp=self.get_clock().now().to_msg()),
+                                     holder=self.executor_.active_skill))
+
+    def poll_skills(self) -> None:
+        for handle in self.handles.values():
+            handle.poll()
+        active = all(h.ready() for h in self.handles.values())
+        if active != self.all_active:
+            self.all_active = active
+            if active:
+                message = "ready: every skill is active"
+                self.get_logger().info(f"planner {message}")
+            else:
+                message = "not ready: " + ", ".join(
+                    s for s, h in self.handles.items() if not h.ready()) + " not active"
+                self.get_logger().warn(f"planner {message}")  # rclpy: one severity a call site
+            self.publish_status(message)
+
     def start_goal(self, goal: str) -> list[str]:
         """Plan for `goal` and start it, preempting the running goal; raises PlanningError."""
-        plan = self.executor_.set_goal(goal, now=time.monotonic())
+        ex = self.executor_
+        old_goal, old_result = ex.goal, None
         if self.action_goal is not None:
-            self.action_goal.end(False, f"preempted by goal {self.executor_.goal}")
+            old_result = self._result(False, "")  # taken before the new goal replaces its plan
+        plan = ex.set_goal(goal, now=time.monotonic())
+        if self.action_goal is not None:
+            old_result.message = f"goal {old_goal} preempted by goal {ex.goal}"
+            self.action_goal.end(False, old_result.message, old_result)
         self.get_logger().info(f"goal {goal}: plan {' '.join(plan) or '(holds already)'}")
         return plan
 

@@ -1,29 +1,41 @@
-"""A skill node seen from the planner: enable/disable by service, beliefs by topic."""
+"""A skill node seen from the planner: its lifecycle state by ~/get_state, enable/disable by
+service, beliefs by topic."""
 
 import time
 from collections.abc import Mapping
 
 from pacts_ros.interfaces import MessageValidationError, beliefs_array, msg_type
+from pacts_ros.nodes.lifecycle_watch import UNKNOWN, LifecycleWatch
 
 SetBool = msg_type("std_srvs/srv/SetBool")
 PredicateBeliefs = msg_type("pacts_interfaces/msg/PredicateBeliefs")
 
 
 class RosSkillHandle:
-    """Implements pacts_core.planning.SkillHandle over `/<node>/enable` and `/<node>/beliefs`."""
+    """Implements pacts_core.planning.SkillHandle over `/<node>/enable`, `/<node>/beliefs` and
+    the node's lifecycle services: ready() while the node answers that it is active."""
 
-    def __init__(self, node, skill: str, skill_node: str, stall_s: float = 3.0):
+    def __init__(self, node, skill: str, skill_node: str, stall_s: float = 3.0,
+                 bond_timeout_s: float = 2.0):
         self.node, self.skill = node, skill
         name = skill_node.lstrip("/")
         self.client = node.create_client(SetBool, f"/{name}/enable")
         node.create_subscription(PredicateBeliefs, f"/{name}/beliefs", self._on_beliefs, 10)
+        self.watch = LifecycleWatch(node, name, timeout_s=bond_timeout_s)
         self.node_name = f"/{name}"
         self.stall_s = stall_s
         self.running = False
+        self.disabled_once = False  # a new planner disables every skill it finds active
         self._beliefs: dict[str, float] | None = None
         self._last_beliefs_at = 0.0
-        self._started_at = 0.0
         self._call_error: str | None = None
+
+    def poll(self) -> None:
+        """Follow the node's lifecycle state (the planner calls this a few times a second)."""
+        self.watch.poll()
+        if self.watch.active and not self.disabled_once and not self.running:
+            self.disabled_once = True
+            self._enable(False)
 
     def _on_beliefs(self, msg) -> None:
         try:
@@ -46,9 +58,13 @@ class RosSkillHandle:
         if future.exception() is not None:
             self._call_error = f"{self.node_name}/enable failed: {future.exception()}"
 
+    def ready(self) -> bool:
+        return self.watch.active and self.client.service_is_ready()
+
     def start(self) -> None:
         self.running, self._beliefs, self._call_error = True, None, None
-        self._started_at = self._last_beliefs_at = time.monotonic()
+        self.disabled_once = True
+        self._last_beliefs_at = time.monotonic()
         self._enable(True)
 
     def stop(self) -> None:
@@ -65,6 +81,11 @@ class RosSkillHandle:
     def fault(self) -> str | None:
         if self._call_error:
             return self._call_error
+        if self.running and self.watch.state == UNKNOWN:
+            return (f"{self.node_name} does not answer (no lifecycle state for "
+                    f"{self.watch.timeout_s:g} s: did the node die?)")
+        if self.running and not self.watch.active:
+            return f"{self.node_name} is {self.watch.state}, no longer active"
         silent = time.monotonic() - self._last_beliefs_at
         if self.running and silent > self.stall_s:
             return f"no beliefs from {self.node_name} for {silent:.1f} s (did the node die?)"

@@ -1,7 +1,8 @@
 """The annotation page's HTTP server: Starlette routes over an AnnotationSession.
 
 Only the page's own files and the API below are served; nothing takes a filesystem path from a
-request, so no request can reach a file outside the dataset (StaticFiles refuses `..`).
+request, so no request can reach a file outside the dataset (StaticFiles refuses `..`). Only
+loopback Hosts are served, and POSTs only as JSON from the page's own origin (guard.py).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
+from starlette.middleware import Middleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
@@ -20,6 +22,7 @@ from starlette.staticfiles import StaticFiles
 
 from pacts_core.data.lerobot import LeRobotFormatError
 from pacts_core.toolkit.annotate.frames import FrameSheets
+from pacts_core.toolkit.annotate.guard import LoopbackGuard
 from pacts_core.toolkit.annotate.session import AnnotationSession
 from pacts_core.toolkit.annotation import AnnotationError
 
@@ -143,4 +146,4 @@ def create_app(session: AnnotationSession | None, startup_error: str | None = No
         Route("/api/export", call(export), methods=["GET", "POST"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
-    return Starlette(routes=routes)
+    return Starlette(routes=routes, middleware=[Middleware(LoopbackGuard)])
