@@ -91,8 +91,11 @@ class Watcher(Node):
 
 
 def launch(container: bool) -> Process:
+    # The learned pack skills miss a scene now and then (~1 goal in 10, more on a loaded
+    # machine): a few more retries than the launch default keep this a test of supervision.
     return Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", "pacts_ros",
-                    "cube_packing.launch.yaml", f"container:={str(container).lower()}"],
+                    "cube_packing.launch.yaml", f"container:={str(container).lower()}",
+                    "seed:=0", "max_step_failures:=5"],
                    env={"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"})
 
 
@@ -104,11 +107,15 @@ def pid_of(stack: Process, label: str, after: int = 0) -> int:
     return pids[-1]
 
 
-def goal_ends(result_future, timeout: float, stack: Process):
+def goal_ends(result_future, timeout: float, stack: Process, feedback: list):
+    """The goal's result, once it SUCCEEDED; else what the stack said."""
     if not wait_until(result_future.done, timeout=timeout, period=0.1):
         raise AssertionError("goal did not end in time; stack said:\n"
                              + "\n".join(stack.stdout[-60:]))
-    return result_future.result().result
+    result = result_future.result().result
+    assert result.success, f"{result.message}\nfeedback: {feedback}\nstack said:\n" + \
+        "\n".join(line for line in stack.stdout[-150:] if "Warning" not in line)
+    return result
 
 
 @pytest.fixture()
@@ -135,8 +142,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         # 1. A goal sent the moment the planner answers waits for its skill, then succeeds.
         wait_for_planner(watcher, stack)
         result_future, feedback = watcher.send_goal("(packed green)")
-        result = goal_ends(result_future, 180.0, stack)
-        assert result.success, (result.message, feedback)
+        result = goal_ends(result_future, 180.0, stack, feedback)
         waited = [m for _, m in feedback if m.startswith("waiting for pack_green")]
         assert waited and "not active yet: pack_green" in waited[0], feedback
 
@@ -148,8 +154,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
             watcher.publish_intruder_chunk()
             time.sleep(0.05)
         intruded = watcher.gripper_between(start, time.monotonic() + 0.5)
-        result = goal_ends(result_future, 60.0, stack)
-        assert result.success, result.message
+        result = goal_ends(result_future, 60.0, stack, feedback)
         assert intruded[:, 2].max() < 0.18, "the arm headed for the intruder's target"
         assert wait_until(lambda: int(watcher.bridge_diagnostics.get("dropped_chunks", 0))
                           >= 20, timeout=5.0), watcher.bridge_diagnostics
@@ -160,8 +165,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         assert wait_until(lambda: any(s == "pack_red" for _, s in watcher.chunks[-5:]), 30.0)
         os.killpg(pid_of(stack, "pack_red"), signal.SIGKILL)
         killed = time.monotonic()
-        result = goal_ends(result_future, 60.0, stack)
-        assert result.success, (result.message, feedback)
+        result = goal_ends(result_future, 60.0, stack, feedback)
         assert time.monotonic() - killed < 60.0
         assert pid_of(stack, "pack_red", after=1)  # the launcher started it again
         messages = [m for _, m in feedback]
@@ -188,8 +192,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         assert wait_until(lambda: any(t > killed and m.startswith("ready")
                                       for t, m in watcher.statuses), timeout=60.0)
         result_future, feedback = watcher.send_goal("(packed yellow)")
-        result = goal_ends(result_future, 90.0, stack)
-        assert result.success, (result.message, feedback)
+        goal_ends(result_future, 90.0, stack, feedback)
     finally:
         stack.interrupt(timeout=60.0)
 
@@ -200,8 +203,7 @@ def test_a_goal_sent_as_the_container_stack_comes_up_succeeds(watcher):
     try:
         wait_for_planner(watcher, stack)
         result_future, feedback = watcher.send_goal("(packed green)")
-        result = goal_ends(result_future, 180.0, stack)
-        assert result.success, (result.message, feedback)
+        result = goal_ends(result_future, 180.0, stack, feedback)
         assert result.plan == ["(pack green)"]
         waited = [m for _, m in feedback if m.startswith("waiting for")]
         # The planner's container may come up after the skills: then there was nothing to wait for.

@@ -73,6 +73,10 @@ class LifecycleManager(Node):
         for managed in self.nodes:
             if managed.transition is None:
                 managed.watch.poll()
+        self.advance()
+
+    def advance(self) -> None:
+        """Start the transitions that are due and publish the states."""
         states = [n.watch.state for n in self.nodes]
         if self.autostart:
             for index, managed in enumerate(self.nodes):
@@ -100,6 +104,7 @@ class LifecycleManager(Node):
             managed.watch.set_state({"configure": "inactive", "activate": "active"}[label])
             self.get_logger().info(f"{managed.watch.target}: {label}d in "
                                    f"{time.monotonic() - started:.1f} s")
+            self.advance()  # the next transition at once, not at the next tick
             return
         managed.failures += 1
         managed.watch.state = "unknown"  # asked again at the next tick

@@ -141,7 +141,10 @@ class PlannerNode(Node):
                                bounds=(1.0, 100.0))
         self.home_client = self.create_client(Trigger, home) if home else None
         self.problem = PlanningProblem.from_files(shared_file(domain), shared_file(problem))
-        self.handles = {s: RosSkillHandle(self, s, spec["node"]) for s, spec in skills.items()}
+        self.lease_pub = self.create_publisher(Lease, "/planner/lease", 10)
+        self.lease_holder = ""
+        self.handles = {s: RosSkillHandle(self, s, spec["node"], lease_heard=self.lease_heard)
+                        for s, spec in skills.items()}
         self.oracle: dict[str, bool] = {}
         if config.state_source == "oracle":
             self.create_subscription(PredicateState, "/oracle/predicates", self.on_oracle, 10)
@@ -167,10 +170,9 @@ class PlannerNode(Node):
             cancel_callback=lambda _goal: CancelResponse.ACCEPT)
         self.add_on_set_parameters_callback(
             lambda params: apply_changes(params, LIVE, self.reconfigure))
-        self.lease_pub = self.create_publisher(Lease, "/planner/lease", 10)
         self.create_timer(1.0 / tick_hz, self.on_tick)
         self.create_timer(1.0 / heartbeat_hz, self.renew_lease)
-        self.create_timer(0.25, self.poll_skills)
+        self.create_timer(0.5, self.poll_skills)  # each skill's get_state, a bond of sorts
         self.all_active = False
         self.publish_status("up; waiting for skills to become active")
         self.get_logger().info(
@@ -191,9 +193,15 @@ class PlannerNode(Node):
             return
         self.oracle = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
 
+    def lease_heard(self) -> bool:
+        """As many subscribers to the lease as skills: a skill samples only once it hears the
+        lease, and discovery of the topic can lag seconds behind the skill's services."""
+        return self.lease_pub.get_subscription_count() >= len(self.handles)
+
     def renew_lease(self) -> None:
+        self.lease_holder = self.executor_.active_skill
         self.lease_pub.publish(Lease(header=Header(stamp=self.get_clock().now().to_msg()),
-                                     holder=self.executor_.active_skill))
+                                     holder=self.lease_holder))
 
     def poll_skills(self) -> None:
         for handle in self.handles.values():
@@ -206,7 +214,8 @@ class PlannerNode(Node):
                 self.get_logger().info(f"planner {message}")
             else:
                 message = "not ready: " + ", ".join(
-                    s for s, h in self.handles.items() if not h.ready()) + " not active"
+                    s for s, h in self.handles.items() if not h.ready()) + \
+                    " not active (or not hearing /planner/lease)"
                 self.get_logger().warn(f"planner {message}")  # rclpy: one severity a call site
             self.publish_status(message)
 
@@ -290,6 +299,8 @@ class PlannerNode(Node):
             self.publish_status(event.message)
             if event.kind in HOME_AFTER and self.home_client is not None:
                 self.go_home()
+        if self.lease_holder != self.executor_.active_skill:
+            self.renew_lease()  # at once: the new commander's first chunk must not be dropped
 
     def go_home(self) -> None:
         """Ask the driver for its ready pose; the executor waits step_pause_s meanwhile."""

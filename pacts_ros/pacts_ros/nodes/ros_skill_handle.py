@@ -2,7 +2,7 @@
 service, beliefs by topic."""
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from pacts_ros.interfaces import MessageValidationError, beliefs_array, msg_type
 from pacts_ros.nodes.lifecycle_watch import UNKNOWN, LifecycleWatch
@@ -16,8 +16,9 @@ class RosSkillHandle:
     the node's lifecycle services: ready() while the node answers that it is active."""
 
     def __init__(self, node, skill: str, skill_node: str, stall_s: float = 3.0,
-                 bond_timeout_s: float = 2.0):
+                 bond_timeout_s: float = 2.0, lease_heard: Callable[[], bool] = lambda: True):
         self.node, self.skill = node, skill
+        self.lease_heard = lease_heard  # whether the skills can hear the planner's lease yet
         name = skill_node.lstrip("/")
         self.client = node.create_client(SetBool, f"/{name}/enable")
         node.create_subscription(PredicateBeliefs, f"/{name}/beliefs", self._on_beliefs, 10)
@@ -59,7 +60,7 @@ class RosSkillHandle:
             self._call_error = f"{self.node_name}/enable failed: {future.exception()}"
 
     def ready(self) -> bool:
-        return self.watch.active and self.client.service_is_ready()
+        return self.watch.active and self.client.service_is_ready() and self.lease_heard()
 
     def start(self) -> None:
         self.running, self._beliefs, self._call_error = True, None, None

@@ -6,9 +6,9 @@
     ros2 lifecycle set /pack_red activate    # opens ~/enable
 
 The lifecycle manager (lifecycle_manager node, started by the launch files) makes those two
-transitions. Enabled, the skill runs its receding-horizon loop only while the planner's lease
-names it (/planner/lease, renewed by the planner's heartbeat): silent for `lease_s`, the skill
-stops publishing and the robot holds.
+transitions. Enabled, the skill samples only while the planner's lease names it
+(/planner/lease, renewed by the planner's heartbeat): silent for `lease_s`, the skill stops
+(disables itself) and the robot holds.
 """
 
 import threading
@@ -72,7 +72,8 @@ class SkillNode(LifecycleNode):
         self.compiled = False
         self.compiler: threading.Thread | None = None
         self.image: np.ndarray | None = None
-        self.lease_at = 0.0  # when the planner last named this skill the holder
+        self.lease_at = -1e9  # when the planner last named this skill the holder
+        self.enabled_at = 0.0
         self.enable_service = None
         self.camera_sub = None
         self.action_pub = self.create_publisher(ActionChunk, "/action", 10)
@@ -181,7 +182,7 @@ class SkillNode(LifecycleNode):
     def on_enable(self, request, response):
         self.runner.enable(bool(request.data))
         if request.data:
-            self.lease_at = time.monotonic()  # the enable call is the lease's first heartbeat
+            self.enabled_at = time.monotonic()
         response.success = True
         response.message = f"{self.skill} {'enabled' if request.data else 'disabled'}"
         self.get_logger().info(response.message)
@@ -192,20 +193,27 @@ class SkillNode(LifecycleNode):
             self.lease_at = time.monotonic()
 
     def check_lease(self) -> None:
-        if self.runner is not None and self.runner.enabled and self.lease_lapsed():
+        """Enabled, the skill stops once no lease naming it has come for lease_s (counted from
+        the enable call at first)."""
+        now = time.monotonic()
+        if self.runner is not None and self.runner.enabled and \
+                now - max(self.lease_at, self.enabled_at) > self.lease_s:
             self.runner.enable(False)
             self.get_logger().warn(f"{self.skill}: no lease from the planner for "
                                    f"{self.lease_s:g} s: stopped (the robot holds)")
 
-    def lease_lapsed(self) -> bool:
-        return time.monotonic() - self.lease_at > self.lease_s
+    def lease_holds(self) -> bool:
+        """A lease naming this skill came within lease_s: only then does it sample."""
+        return time.monotonic() - self.lease_at <= self.lease_s
 
     def on_observation(self, msg) -> None:
-        if self.runner is None or not self.runner.enabled or self.lease_lapsed():
+        if self.runner is None:
             return
-        try:
+        self.check_lease()  # a lapsed lease stops the skill before it samples again
+        try:  # observed while disabled too: the history is current when enabled
             check_state_names(list(msg.state_names), self.runner.policy.state_names, self.skill)
-            sample = self.runner.observe(np.asarray(msg.state, np.float32), self.image)
+            sample = self.runner.observe(np.asarray(msg.state, np.float32), self.image,
+                                         may_sample=self.lease_holds())
         except ValueError as exc:
             self.get_logger().error(f"{self.skill}: refused observation: {exc}",
                                     throttle_duration_sec=2.0)

@@ -54,8 +54,10 @@ class SkillRunner:
         for _ in range(calls):
             self.policy.sample(state, images)
 
-    def observe(self, state: np.ndarray, image: np.ndarray | None = None) -> SkillSample | None:
-        """Adds one observation (and camera frame); returns a fresh sample when one is due."""
+    def observe(self, state: np.ndarray, image: np.ndarray | None = None,
+                may_sample: bool = True) -> SkillSample | None:
+        """Adds one observation (and camera frame); returns a fresh sample when one is due
+        (and `may_sample`: the node's supervisor allows it)."""
         state = np.asarray(state, dtype=np.float32)
         if state.shape != (self.policy.state_dim,):
             raise ValueError(
@@ -75,7 +77,8 @@ class SkillRunner:
             _push(self.images, image)
         _push(self.history, state)
         self.since_sample += 1
-        if not self.enabled or self.since_sample < self.execute_steps - self.sample_ahead:
+        due = self.since_sample >= self.execute_steps - self.sample_ahead
+        if not (self.enabled and may_sample and due):
             return None
         start = time.perf_counter()
         images = np.stack(self.images) if self.needs_images else None
