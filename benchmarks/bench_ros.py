@@ -178,7 +178,7 @@ class StackClient(Node):
 
 
 def start_stack(launch: str, container: bool, log: Path) -> subprocess.Popen:
-    cmd = [sys.executable, "-P", "-m", "pacts_ros.cli", "launch", "pacts_ros",
+    cmd = [sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", "pacts_ros",
            launch, f"container:={str(container).lower()}", "camera:=false"]
     return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT,
                             start_new_session=True, env={**os.environ, "OMP_NUM_THREADS": "1"})

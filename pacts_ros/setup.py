@@ -21,11 +21,11 @@ setup(
     zip_safe=True,
     maintainer="PACTS team",
     maintainer_email="pacts@example.com",
-    description="ROS 2 nodes, launch files, the component container and the pacts-ros CLI.",
+    description="ROS 2 nodes (skill, planner, lifecycle manager, component container), launch "
+                "files, config, and the demo and compose-eval clients.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "pacts-ros = pacts_ros.cli:main",
             "skill_node = pacts_ros.nodes.skill_node:main",
             "planner_node = pacts_ros.nodes.planner_node:main",
             "component_container = pacts_ros.nodes.component_container:main",

@@ -14,13 +14,13 @@ echo 'import os, sys; os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)' > 
 export AMENT_PREFIX_PATH=$VENV
 
 stamp=.venv/.pacts-installed
-if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ -n "$(find pacts_core sim_bridge pacts_ros -name setup.py -newer "$stamp")" ]; then
+if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ -n "$(find pacts_core sim_bridge pacts_ros ros2_verbs -name setup.py -newer "$stamp")" ]; then
   .venv/bin/python -m pip install -q --upgrade pip
   .venv/bin/python -m pip install -q -r requirements.txt
   # "compat" editables are plain path entries, so the repo-root folders of the same names
   # (pacts_core/, pacts_ros/, sim_bridge/) never shadow the packages when run from the root.
   .venv/bin/python -m pip install -q --no-deps --config-settings editable_mode=compat \
-    -e ./pacts_core -e ./sim_bridge -e ./pacts_ros
+    -e ./pacts_core -e ./sim_bridge -e ./pacts_ros -e ./ros2_verbs
   touch "$stamp"
 fi
 
@@ -39,4 +39,4 @@ if [ ! -f "$ifstamp" ] || [ requirements.txt -nt "$ifstamp" ] \
   touch "$ifstamp"
 fi
 
-.venv/bin/python -P scripts/ament_register.py pacts_core sim_bridge pacts_ros
+.venv/bin/python -P scripts/ament_register.py pacts_core sim_bridge pacts_ros ros2_verbs

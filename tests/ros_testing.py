@@ -76,7 +76,7 @@ def _drain(stream: Any, sink: list[str]) -> None:
 def cli(*args: str, timeout: float = 60.0, env: dict[str, str] | None = None
         ) -> subprocess.CompletedProcess[str]:
     """`pacts-ros ...` in a process of its own (-P: never import the source tree by accident)."""
-    return subprocess.run([sys.executable, "-P", "-m", "pacts_ros.cli", *args],
+    return subprocess.run([sys.executable, "-P", "-m", "ros2_verbs.cli", *args],
                           capture_output=True, text=True, timeout=timeout,
                           env={**os.environ, **(env or {})})
 

@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
-from pacts_ros.bag import BagRecorder
-from pacts_ros.cli_common import type_hash_string
-from pacts_ros.interfaces import msg_type
 from pacts_ros.spin import BackgroundSpin
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros2_verbs.bag import BagRecorder
+from ros2_verbs.cli_common import type_hash_string
+from ros2_verbs.interfaces import msg_type
 from ros_testing import (
     Process,
     rosbags_store,
@@ -29,7 +29,7 @@ from ros_testing import (
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability
 
-from pacts_ros import cli
+from ros2_verbs import cli
 
 Observation = msg_type("pacts_interfaces/msg/Observation")
 PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
@@ -194,7 +194,7 @@ def test_bag_record_closes_the_bag_on_ctrl_c(producer, tmp_path):
     status = producer.create_publisher(PlanStatus, "/bag/ctrl_c", LATCHED)
     status.publish(PlanStatus(goal="(packed red)", message="latched"))
     out = tmp_path / "interrupted"
-    record = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "bag", "record", "-a",
+    record = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "bag", "record", "-a",
                       "-o", str(out)])
     record.wait_for_line("Subscribed to topic '/bag/ctrl_c'", stream="stderr")
     assert record.interrupt() == 0

@@ -15,8 +15,6 @@ import pytest
 import rclpy
 import yaml
 from ament_index_python.packages import get_package_share_directory
-from pacts_ros.cli_common import CliError, message_to_yaml, set_message_fields
-from pacts_ros.interfaces import msg_type
 from pacts_ros.spin import BackgroundSpin
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse
@@ -25,6 +23,8 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros2_verbs.cli_common import CliError, message_to_yaml, set_message_fields
+from ros2_verbs.interfaces import msg_type
 from ros_testing import (
     FAKE_PACKAGE,
     Process,
@@ -34,7 +34,7 @@ from ros_testing import (
     wait_until,
 )
 
-from pacts_ros import cli
+from ros2_verbs import cli
 
 String = msg_type("std_msgs/msg/String")
 Observation = msg_type("pacts_interfaces/msg/Observation")
@@ -140,7 +140,7 @@ def run(capsys, *args: str) -> tuple[int, str, str]:
 
 
 def pacts_ros(*args: str) -> Process:
-    return Process([sys.executable, "-P", "-m", "pacts_ros.cli", *args])
+    return Process([sys.executable, "-P", "-m", "ros2_verbs.cli", *args])
 
 
 def sections(text: str) -> dict[str, list[str]]:
@@ -162,7 +162,7 @@ def test_run_calls_a_console_script_with_its_arguments(tmp_path, monkeypatch, ca
     assert cli.main(["run", FAKE_PACKAGE, "hello", "a", "--ros-args", "-p", "x:=1"]) == 0
     assert capsys.readouterr().out == "hello a --ros-args -p x:=1\n"
     assert cli.main(["run", FAKE_PACKAGE, "helo"]) == 1
-    assert ("has no executable 'helo'; it has: crasher, hello, stubborn, talker"
+    assert ("has no executable 'helo'; it has: crasher, goal_server, hello, stubborn, talker"
             in capsys.readouterr().err)
     assert cli.main(["run", "no_such_package", "x"]) == 1
     assert "'no_such_package' is not installed" in capsys.readouterr().err
@@ -456,7 +456,7 @@ def test_yaml_helpers_round_trip_every_sample_message():
 
 def test_send_goal_says_so_when_the_server_vanishes_mid_goal(tmp_path):
     env = make_fake_package(tmp_path)
-    server = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "run", FAKE_PACKAGE,
+    server = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "run", FAKE_PACKAGE,
                       "goal_server"], env=env)
     try:
         server.wait_for_line("goal server up")
@@ -480,15 +480,17 @@ def test_send_goal_says_so_when_the_server_vanishes_mid_goal(tmp_path):
 
 def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
     use_test_domain()
-    skill = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "run", "pacts_ros",
+    skill = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "run", "pacts_ros",
                      "skill_node", "--ros-args", "-r", "__node:=pack_red",
                      "-p", "checkpoint:=models/cube_packing/pack_red"],
                     env={"OMP_NUM_THREADS": "1"})
     try:
         assert wait_until(lambda: cli_run("lifecycle", "nodes").stdout == "/pack_red\n", 60.0)
-        assert cli_run("lifecycle", "nodes", "-c").stdout == "1\n"
-        assert cli_run("lifecycle", "get", "/pack_red").stdout == "unconfigured [1]\n"
-        assert cli_run("lifecycle", "get").stdout == "/pack_red: unconfigured [1]\n"
+        for args, expected in ((("nodes", "-c"), "1\n"),
+                               (("get", "/pack_red"), "unconfigured [1]\n"),
+                               (("get",), "/pack_red: unconfigured [1]\n")):
+            done = cli_run("lifecycle", *args)
+            assert done.stdout == expected, (args, done.stdout, done.stderr)
         listing = cli_run("lifecycle", "list", "pack_red").stdout
         assert "- configure [1]\n\tStart: unconfigured\n\tGoal: configuring\n" in listing
         assert "- activate" not in listing  # only the transitions available now
@@ -510,5 +512,5 @@ def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
 
 
 def cli_run(*args: str):
-    return subprocess.run([sys.executable, "-P", "-m", "pacts_ros.cli", *args, "--spin-time",
+    return subprocess.run([sys.executable, "-P", "-m", "ros2_verbs.cli", *args, "--spin-time",
                            "2"], capture_output=True, text=True, timeout=60)

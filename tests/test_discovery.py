@@ -1,7 +1,7 @@
 """The network defaults of the demo, compose-eval and pacts-ros: loopback, domain 42, unless
 the user chose."""
 
-from pacts_ros.discovery import DEFAULT_DOMAIN_ID, use_safe_defaults
+from ros2_verbs.discovery import DEFAULT_DOMAIN_ID, use_safe_defaults
 
 
 def test_unset_discovery_becomes_loopback_on_a_domain_other_than_0():

@@ -12,16 +12,16 @@ import time
 import pytest
 import rclpy
 import yaml
-from pacts_ros.interfaces import msg_type
-from pacts_ros.launcher import LaunchError, LaunchFile, package_share
 from pacts_ros.nodes.component_container import find_component, parse_loads
 from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import BackgroundSpin
 from rclpy.executors import SingleThreadedExecutor
+from ros2_verbs.interfaces import msg_type
+from ros2_verbs.launcher import LaunchError, LaunchFile, package_share
 from ros_testing import FAKE_PACKAGE, Process, make_fake_package, use_test_domain, wait_until
 
-from pacts_ros import cli
+from ros2_verbs import cli
 
 
 def write(path, text):
@@ -64,7 +64,7 @@ def test_launch_file_becomes_ros_args(tmp_path, monkeypatch):
                            param_dir=tmp_path).parse()
     assert [p.label for p in processes] == ["pack_red-1", "echo-2"]
     command = processes[0].cmd
-    assert command[:6] == [sys.executable, "-P", "-m", "pacts_ros.cli", "run", "pacts_ros"]
+    assert command[:6] == [sys.executable, "-P", "-m", "ros2_verbs.cli", "run", "pacts_ros"]
     ros_args = command[command.index("--ros-args") + 1:]
     assert ros_args[:4] == ["-r", "__node:=pack_red", "-r", "__ns:=/skills"]
     files = [ros_args[i + 1] for i, a in enumerate(ros_args) if a == "--params-file"]
@@ -127,7 +127,7 @@ def test_supervised_launch_reports_a_crash_and_stops_everyone_on_sigint(tmp_path
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(listener)
     spinner = BackgroundSpin(executor)
-    launch = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(path),
+    launch = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", str(path),
                       "greeting:=bonjour", "--sigterm-timeout", "1"], env=env)
     try:
         launch.wait_for_line("[speaker-1] node /demo/speaker greeting=bonjour", timeout=60)
@@ -242,7 +242,7 @@ def test_a_component_whose_callback_raises_ends_its_container_and_the_launcher_n
             - {{pkg: {FAKE_PACKAGE}, plugin: Raiser, name: raiser}}
             - {{pkg: {FAKE_PACKAGE}, plugin: QuietTalker, name: quiet_talker}}
     """)
-    launch = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", str(path)],
+    launch = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", str(path)],
                      env=env)
     try:
         code = launch.proc.wait(60)

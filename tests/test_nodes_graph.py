@@ -35,7 +35,7 @@ def untrained_cube_skill(tmp_path) -> str:
 
 
 def node(*args: str) -> Process:
-    return Process([sys.executable, "-P", "-m", "pacts_ros.cli", "run", *args],
+    return Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "run", *args],
                    env={"OMP_NUM_THREADS": "1"})
 
 
@@ -96,7 +96,7 @@ def test_a_graph_client_takes_no_remap_rules_from_its_launch_arguments(monkeypat
     use_test_domain()
     import rclpy
     from pacts_ros.graph_client import init_client_context
-    from pacts_ros.interfaces import msg_type
+    from ros2_verbs.interfaces import msg_type
 
     monkeypatch.setattr(sys, "argv", ["pacts", "compose-eval", "chatter:=elsewhere"])
     init_client_context()

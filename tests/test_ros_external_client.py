@@ -17,7 +17,7 @@ SUCCEEDED, CANCELED, ABORTED = 4, 5, 6  # action_msgs/msg/GoalStatus
 @pytest.mark.slow
 def test_a_stock_rclpy_client_drives_the_stack(tmp_path):
     use_test_domain()
-    stack = Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", "pacts_ros",
+    stack = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", "pacts_ros",
                      "cube_packing.launch.yaml", "container:=true", "camera:=false"],
                     env={"OMP_NUM_THREADS": "1", "ROS_LOG_DIR": str(tmp_path / "log")})
     try:

@@ -126,11 +126,11 @@ def test_a_skill_samples_ahead_of_its_last_rows():
 def test_a_preempted_goal_ends_with_its_own_goal_and_plan_in_the_result(ros_context):
     """No skill node is up, so each goal waits for its skill: the first is preempted by the
     second, by the action and by the service."""
-    from pacts_ros.interfaces import msg_type
     from pacts_ros.nodes.planner_node import PlannerNode
     from pacts_ros.spin import BackgroundSpin
     from rclpy.action import ActionClient
     from rclpy.executors import SingleThreadedExecutor
+    from ros2_verbs.interfaces import msg_type
     from ros_testing import wait_until
 
     ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")

@@ -12,12 +12,12 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from pacts_ros.interfaces import msg_type
 from pacts_ros.spin import BackgroundSpin
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros2_verbs.interfaces import msg_type
 from ros_testing import Process, use_test_domain, wait_until
 
 ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")
@@ -93,7 +93,7 @@ class Watcher(Node):
 def launch(container: bool) -> Process:
     # The learned pack skills miss a scene now and then (~1 goal in 10, more on a loaded
     # machine): a few more retries than the launch default keep this a test of supervision.
-    return Process([sys.executable, "-P", "-m", "pacts_ros.cli", "launch", "pacts_ros",
+    return Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", "pacts_ros",
                     "cube_packing.launch.yaml", f"container:={str(container).lower()}",
                     "seed:=0", "max_step_failures:=5"],
                    env={"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"})
@@ -142,7 +142,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         # 1. A goal sent the moment the planner answers waits for its skill, then succeeds.
         wait_for_planner(watcher, stack)
         result_future, feedback = watcher.send_goal("(packed green)")
-        result = goal_ends(result_future, 180.0, stack, feedback)
+        goal_ends(result_future, 180.0, stack, feedback)
         waited = [m for _, m in feedback if m.startswith("waiting for pack_green")]
         assert waited and "not active yet: pack_green" in waited[0], feedback
 
@@ -154,7 +154,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
             watcher.publish_intruder_chunk()
             time.sleep(0.05)
         intruded = watcher.gripper_between(start, time.monotonic() + 0.5)
-        result = goal_ends(result_future, 60.0, stack, feedback)
+        goal_ends(result_future, 60.0, stack, feedback)
         assert intruded[:, 2].max() < 0.18, "the arm headed for the intruder's target"
         assert wait_until(lambda: int(watcher.bridge_diagnostics.get("dropped_chunks", 0))
                           >= 20, timeout=5.0), watcher.bridge_diagnostics
@@ -165,7 +165,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         assert wait_until(lambda: any(s == "pack_red" for _, s in watcher.chunks[-5:]), 30.0)
         os.killpg(pid_of(stack, "pack_red"), signal.SIGKILL)
         killed = time.monotonic()
-        result = goal_ends(result_future, 60.0, stack, feedback)
+        goal_ends(result_future, 60.0, stack, feedback)
         assert time.monotonic() - killed < 60.0
         assert pid_of(stack, "pack_red", after=1)  # the launcher started it again
         messages = [m for _, m in feedback]

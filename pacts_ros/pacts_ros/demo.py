@@ -17,7 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from pacts_ros.discovery import use_safe_defaults
+from ros2_verbs.discovery import use_safe_defaults
+
 from pacts_ros.paths import shared_file
 
 SCENARIOS = {
@@ -75,7 +76,7 @@ def start_stack(launch: str, arguments: list[str], log: Path) -> subprocess.Pope
         sys.executable,
         "-P",
         "-m",
-        "pacts_ros.cli",
+        "ros2_verbs.cli",
         "launch",
         str(shared_file(launch)),
         *arguments,

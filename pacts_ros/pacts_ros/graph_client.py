@@ -10,20 +10,18 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Image
+from std_srvs.srv import SetBool, Trigger
 
-from pacts_ros.interfaces import msg_type
+from pacts_interfaces.msg import (
+    ActionChunk,
+    Observation,
+    PlanStatus,
+    PredicateBeliefs,
+    PredicateState,
+)
+from pacts_interfaces.srv import Perturb, SetGoal
 from pacts_ros.spin import BackgroundSpin
-
-PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
-PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
-PredicateBeliefs = msg_type("pacts_interfaces/msg/PredicateBeliefs")
-ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
-Observation = msg_type("pacts_interfaces/msg/Observation")
-Image = msg_type("sensor_msgs/msg/Image")
-SetGoal = msg_type("pacts_interfaces/srv/SetGoal")
-Perturb = msg_type("pacts_interfaces/srv/Perturb")
-Trigger = msg_type("std_srvs/srv/Trigger")
-SetBool = msg_type("std_srvs/srv/SetBool")
 
 STATE_NAMES = {0: "IDLE", 1: "PLANNING", 2: "EXECUTING", 3: "SUCCEEDED", 4: "FAILED", 5: "CANCELED"}
 TERMINAL = {3, 4, 5}
@@ -122,7 +120,7 @@ class GraphClient(Node):
         self.enable_clients = {s: self.create_client(SetBool, f"/{s}/enable") for s in skills}
         self.bag = None
         if bag_path is not None:
-            from pacts_ros.bag import BagRecorder
+            from ros2_verbs.bag import BagRecorder
 
             self.bag = BagRecorder(self, bag_path, topics=bag_topics)
         self.executor_ = SingleThreadedExecutor()

@@ -1,7 +1,4 @@
-"""Message, service and action classes by name, and checks of PACTS messages.
-
-    Observation = msg_type("pacts_interfaces/msg/Observation")   # fields as keyword arguments
-    Trigger = msg_type("std_srvs/srv/Trigger")                    # .Request / .Response
+"""Checks of PACTS messages.
 
 rclpy passes any well-typed message; `validate_message` is what receiving nodes call
 to reject one whose fields disagree (e.g. an ActionChunk whose horizon x action_dim is not
@@ -10,7 +7,6 @@ len(actions)) with an error that names the problem.
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable
 from typing import Any
@@ -18,46 +14,19 @@ from typing import Any
 import numpy as np
 
 
-class UnknownInterfaceError(LookupError):
-    """A type name that no installed interface package defines."""
-
-
 class MessageValidationError(ValueError):
     """A message whose fields are individually fine but inconsistent with each other."""
 
 
-def msg_type(name: str) -> Any:
-    """The rosidl class of `pkg/msg/Name`, `pkg/srv/Name` or `pkg/action/Name` (`pkg/Name` tries
-    msg, then srv, then action)."""
-    parts = name.strip("/").split("/")
-    kinds = ["msg", "srv", "action"] if len(parts) == 2 else parts[1:2]
-    if len(parts) not in (2, 3) or not all(kinds) or kinds[0] not in ("msg", "srv", "action"):
-        raise ValueError(f"malformed type name {name!r}: expected 'package/msg|srv|action/Name'")
-    package, type_name = parts[0], parts[-1]
-    for kind in kinds:
-        # rosidl_runtime_py.utilities does this lookup, but it is not on the package index.
-        try:
-            module = importlib.import_module(f"{package}.{kind}")
-        except ModuleNotFoundError:
-            continue
-        cls = getattr(module, type_name, None)
-        if isinstance(cls, type):
-            return cls
-    raise UnknownInterfaceError(
-        f"unknown type {name!r}: no interface package provides {package}/{'|'.join(kinds)}/"
-        f"{type_name} (is it built and in AMENT_PREFIX_PATH?)")
-
-
-def type_name_of(message_or_class: Any) -> str:
-    """`pkg/msg/Name` of a rosidl message (or class)."""
-    cls = message_or_class if isinstance(message_or_class, type) else type(message_or_class)
-    module = cls.__module__.split(".")
-    return f"{module[0]}/{module[1]}/{cls.__name__}"
+def _type_name(message: Any) -> str:
+    """`pkg/msg/Name` of a rosidl message (the nodes do not need the ros2_verbs tooling)."""
+    module = type(message).__module__.split(".")
+    return f"{module[0]}/{module[1]}/{type(message).__name__}"
 
 
 def validate_message(message: Any) -> None:
     """Raise MessageValidationError if the fields of a PACTS message disagree."""
-    check = _CHECKS.get(type_name_of(message))
+    check = _CHECKS.get(_type_name(message))
     if check is not None:
         check(message)
 
@@ -75,7 +44,7 @@ def beliefs_array(message: Any) -> np.ndarray:
 
 
 def _fail(message: Any, problem: str) -> None:
-    raise MessageValidationError(f"{type_name_of(message)}: {problem}")
+    raise MessageValidationError(f"{_type_name(message)}: {problem}")
 
 
 def _check_action_chunk(m: Any) -> None:

@@ -12,24 +12,19 @@ import time
 from collections import Counter, OrderedDict
 
 import numpy as np
-from pacts_ros.interfaces import MessageValidationError, action_chunk_array, msg_type
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from pacts_ros.interfaces import MessageValidationError, action_chunk_array
 from pacts_ros.params import declare
 from pacts_ros.spin import spin_nodes
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
+from pacts_interfaces.msg import ActionChunk, Lease, Observation, PredicateState
+from pacts_interfaces.srv import Perturb
 from sim_bridge.bridge import SimBridge
-
-Observation = msg_type("pacts_interfaces/msg/Observation")
-PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
-ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
-Lease = msg_type("pacts_interfaces/msg/Lease")
-Perturb = msg_type("pacts_interfaces/srv/Perturb")
-Image = msg_type("sensor_msgs/msg/Image")
-Trigger = msg_type("std_srvs/srv/Trigger")
-DiagnosticArray = msg_type("diagnostic_msgs/msg/DiagnosticArray")
-DiagnosticStatus = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
-KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
 
 
 class SimBridgeNode(Node):
@@ -184,7 +179,7 @@ class SimBridgeNode(Node):
 
 
 def header(stamp, frame_id: str):
-    return msg_type("std_msgs/msg/Header")(stamp=stamp, frame_id=frame_id)
+    return Header(stamp=stamp, frame_id=frame_id)
 
 
 def main(args=None):

@@ -10,18 +10,17 @@ Publishes /lifecycle_manager/managed_nodes (latched) whenever a state changes.
 
 import time
 
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 
-from pacts_ros.interfaces import msg_type
+from pacts_interfaces.msg import ManagedNodes
 from pacts_ros.nodes.lifecycle_watch import LifecycleWatch
 from pacts_ros.params import declare
 from pacts_ros.spin import spin_nodes
 
-ChangeState = msg_type("lifecycle_msgs/srv/ChangeState")
-Transition = msg_type("lifecycle_msgs/msg/Transition")
-ManagedNodes = msg_type("pacts_interfaces/msg/ManagedNodes")
-Header = msg_type("std_msgs/msg/Header")
 # The transition that moves a node in each primary state one step towards active.
 NEXT_TRANSITION = {"unconfigured": ("configure", Transition.TRANSITION_CONFIGURE),
                    "inactive": ("activate", Transition.TRANSITION_ACTIVATE)}

@@ -4,9 +4,8 @@ bond of sorts, since a node that stops answering (killed, hung) shows as "unknow
 import math
 import time
 
-from pacts_ros.interfaces import msg_type
+from lifecycle_msgs.srv import GetState
 
-GetState = msg_type("lifecycle_msgs/srv/GetState")
 UNKNOWN = "unknown"
 
 

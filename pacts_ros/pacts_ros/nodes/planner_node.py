@@ -24,20 +24,18 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 
-from pacts_ros.interfaces import MessageValidationError, msg_type, validate_message
+from pacts_interfaces.action import ExecuteGoal
+from pacts_interfaces.msg import Lease, PlanStatus, PredicateState
+from pacts_interfaces.srv import SetGoal
+from pacts_ros.interfaces import MessageValidationError, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
 from pacts_ros.params import apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
 
-SetGoal = msg_type("pacts_interfaces/srv/SetGoal")
-ExecuteGoal = msg_type("pacts_interfaces/action/ExecuteGoal")
-Trigger = msg_type("std_srvs/srv/Trigger")
-PlanStatus = msg_type("pacts_interfaces/msg/PlanStatus")
-PredicateState = msg_type("pacts_interfaces/msg/PredicateState")
-Lease = msg_type("pacts_interfaces/msg/Lease")
-Header = msg_type("std_msgs/msg/Header")
 # Events after which the robot goes to its ready pose.
 HOME_AFTER = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT,
               EventKind.CANCELED)

@@ -4,11 +4,11 @@ service, beliefs by topic."""
 import time
 from collections.abc import Callable, Mapping
 
-from pacts_ros.interfaces import MessageValidationError, beliefs_array, msg_type
-from pacts_ros.nodes.lifecycle_watch import UNKNOWN, LifecycleWatch
+from std_srvs.srv import SetBool
 
-SetBool = msg_type("std_srvs/srv/SetBool")
-PredicateBeliefs = msg_type("pacts_interfaces/msg/PredicateBeliefs")
+from pacts_interfaces.msg import PredicateBeliefs
+from pacts_ros.interfaces import MessageValidationError, beliefs_array
+from pacts_ros.nodes.lifecycle_watch import UNKNOWN, LifecycleWatch
 
 
 class RosSkillHandle:

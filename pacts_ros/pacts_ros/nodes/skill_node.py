@@ -15,11 +15,15 @@ import threading
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pacts_core.inference import load_policy
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+from std_srvs.srv import SetBool
 
-from pacts_ros.interfaces import msg_type
+from pacts_interfaces.msg import ActionChunk, Lease, Observation, PredicateBeliefs
 from pacts_ros.nodes.skill_runner import (
     SkillRunner,
     check_execute_steps,
@@ -31,16 +35,6 @@ from pacts_ros.params import apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
 
-Observation = msg_type("pacts_interfaces/msg/Observation")
-ActionChunk = msg_type("pacts_interfaces/msg/ActionChunk")
-PredicateBeliefs = msg_type("pacts_interfaces/msg/PredicateBeliefs")
-Lease = msg_type("pacts_interfaces/msg/Lease")
-Image = msg_type("sensor_msgs/msg/Image")
-SetBool = msg_type("std_srvs/srv/SetBool")
-DiagnosticArray = msg_type("diagnostic_msgs/msg/DiagnosticArray")
-DiagnosticStatus = msg_type("diagnostic_msgs/msg/DiagnosticStatus")
-KeyValue = msg_type("diagnostic_msgs/msg/KeyValue")
-Header = msg_type("std_msgs/msg/Header")
 LIVE = ("sampler_steps", "execute_steps", "sample_ahead_steps", "threshold", "lease_s")
 # Skills of one container compile one after another rather than thrash two cores together.
 _COMPILE_LOCK = threading.Lock()

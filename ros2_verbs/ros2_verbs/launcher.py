@@ -244,7 +244,7 @@ class LaunchFile:
         package = str(substitute(_required(body, "pkg", "node", scope), scope))
         executable = str(substitute(_required(body, "exec", "node", scope), scope))
         # -P: a launch started from the repository root must not import its source dirs
-        cmd = [self.python, "-P", "-m", "pacts_ros.cli", "run", package, executable]
+        cmd = [self.python, "-P", "-m", "ros2_verbs.cli", "run", package, executable]
         if body.get("args"):
             cmd += shlex.split(str(substitute(body["args"], scope)))
         ros_args = self._ros_args(body, scope)
@@ -278,7 +278,7 @@ class LaunchFile:
         param, remap}, each with node arguments of its own."""
         package = str(substitute(_required(body, "pkg", "node_container", scope), scope))
         executable = str(substitute(_required(body, "exec", "node_container", scope), scope))
-        cmd = [self.python, "-P", "-m", "pacts_ros.cli", "run", package, executable]
+        cmd = [self.python, "-P", "-m", "ros2_verbs.cli", "run", package, executable]
         for index, node in enumerate(body.get("composable_node") or []):
             if not isinstance(node, dict):
                 raise LaunchError(f"{scope.file}: composable_node {index} must be a mapping")
