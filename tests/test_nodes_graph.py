@@ -76,7 +76,7 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
         processes[1].proc.kill()  # SIGKILL the skill node mid-plan
         assert wait_until(lambda: run.ended_at is not None, timeout=30.0), run.message
         assert any("pack_red" in m and ("does not answer" in m or "no beliefs" in m)
-                   for _, m in run.events), run.events
+                   for _, e, m in run.events if e == "skill_fault"), run.events
         assert run.state == 4  # FAILED, long before the 60 s skill timeout
         # Nothing respawns it here: the retry waits skill_wait_s for it, then names it.
         assert run.message == "skill pack_red never became active within 2 s", run.events

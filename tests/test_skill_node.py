@@ -86,14 +86,26 @@ def test_skill_node_parameters_take_effect_or_are_refused_with_a_reason(ros_cont
         assert "read-only" in refused(node, "checkpoint", "models/cube_packing/pack_blue")
         assert "execute_steps must be in [1, 16], got 17" in refused(node, "execute_steps", 17)
         assert refused(node, "threshold", 1.5)  # outside the descriptor's range
-        assert "threshold must lie in (0, 1), got 1.0" in refused(node, "threshold", 1.0)
+        assert refused(node, "threshold", 1.0)  # 0 and 1 are outside it too
         assert node.set_parameters([Parameter("execute_steps", value=4)])[0].successful
         assert node.runner.execute_steps == 4
         assert node.get_parameter("execute_steps").value == 4
         descriptor = node.describe_parameter("threshold")
-        assert descriptor.floating_point_range[0].to_value == 1.0 and descriptor.description
+        assert descriptor.floating_point_range[0].to_value == 0.99 and descriptor.description
     finally:
         node.destroy_node()
+
+
+@pytest.mark.parametrize("node_class", ["SkillNode", "PlannerNode"])
+def test_a_threshold_outside_its_range_is_refused_at_start_up_as_it_is_live(ros_context,
+                                                                            node_class):
+    from pacts_ros.nodes import planner_node, skill_node
+    from rclpy.exceptions import InvalidParameterValueException
+
+    cls = {"SkillNode": skill_node.SkillNode, "PlannerNode": planner_node.PlannerNode}[node_class]
+    args = ["--ros-args", "-p", "threshold:=1.0", "-p", "checkpoint:=models/cube_packing/pack_red"]
+    with pytest.raises(InvalidParameterValueException, match="threshold"):
+        cls(context=ros_context, cli_args=args)
 
 
 def test_planner_parameters_take_effect_or_are_refused_with_a_reason(ros_context):
@@ -103,7 +115,7 @@ def test_planner_parameters_take_effect_or_are_refused_with_a_reason(ros_context
     try:
         assert node.set_parameters([Parameter("threshold", value=0.7)])[0].successful
         assert node.executor_.config.threshold == 0.7
-        assert "threshold must lie in (0, 1), got 1.0" in refused(node, "threshold", 1.0)
+        assert refused(node, "threshold", 1.0)  # the descriptor's range: [0.01, 0.99]
         assert node.executor_.config.threshold == 0.7  # a refused set changes nothing
         assert "read-only" in refused(node, "domain", "pddl/push_barrier/domain.pddl")
         assert refused(node, "debounce", 0)  # below the descriptor's range

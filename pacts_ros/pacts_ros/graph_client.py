@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
+from pacts_core.planning.events import PlanState
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -23,8 +24,8 @@ from pacts_interfaces.msg import (
 from pacts_interfaces.srv import Perturb, SetGoal
 from pacts_ros.spin import BackgroundSpin
 
-STATE_NAMES = {0: "IDLE", 1: "PLANNING", 2: "EXECUTING", 3: "SUCCEEDED", 4: "FAILED", 5: "CANCELED"}
-TERMINAL = {3, 4, 5}
+STATE_NAMES = {int(s): s.name for s in PlanState}  # PlanStatus.state, as the executor numbers it
+TERMINAL = {int(s) for s in PlanState if s.terminal}
 
 
 def init_client_context() -> None:
@@ -47,19 +48,20 @@ class GoalRun:
     first_action_at: float | None = None
     ended_at: float | None = None
     perturbations: list[tuple[float, str]] = field(default_factory=list)
-    events: list[tuple[float, str]] = field(default_factory=list)
+    events: list[tuple[float, str, str]] = field(default_factory=list)  # (time, event, message)
+    falsified: dict[str, list[float]] = field(default_factory=dict)  # atom -> when it went false
 
     @property
     def succeeded(self) -> bool:
         return self.state == 3
 
     def saw_after_perturbation(self, atom: str) -> bool:
-        """Did the planner report `atom` (e.g. '(packed red)') turning false after perturbing?"""
+        """Did the planner's symbolic state take `atom` (e.g. '(packed red)') to false after
+        the first perturbation?"""
         if not self.perturbations:
             return False
         first = self.perturbations[0][0]
-        return any(t >= first and atom in message and ("-> false" in message or "broke" in message)
-                   for t, message in self.events)
+        return any(t >= first for t in self.falsified.get(atom, []))
 
     def summary(self) -> dict:
         end = self.ended_at or time.monotonic()
@@ -145,7 +147,7 @@ class GraphClient(Node):
             # The planner runs one goal at a time (and prints it in its own normal form).
             if run is not None and int(msg.state) != 0:
                 run.state, run.message, run.replans = int(msg.state), msg.message, int(msg.replans)
-                run.events.append((time.monotonic(), msg.message))
+                run.events.append((time.monotonic(), msg.event, msg.message))
                 if int(msg.state) in TERMINAL and run.ended_at is None:
                     run.ended_at = time.monotonic()
         if self.recording is not None:
@@ -163,7 +165,12 @@ class GraphClient(Node):
             self.recording.oracle(self.now(), list(msg.names), [bool(v) for v in msg.values])
 
     def on_symbolic(self, msg) -> None:
-        self.symbolic = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
+        state = dict(zip(msg.names, (bool(v) for v in msg.values), strict=True))
+        run = self.run
+        if run is not None:
+            for atom in (a for a, holds in self.symbolic.items() if holds and not state.get(a)):
+                run.falsified.setdefault(atom, []).append(time.monotonic())
+        self.symbolic = state
 
     def on_action(self, msg) -> None:
         now = time.monotonic()

@@ -19,6 +19,10 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+# A belief threshold must lie strictly inside (0, 1) (0 or 1 would make every atom, or none,
+# true); a descriptor range is inclusive, so it advertises the closed range that is accepted.
+THRESHOLD_BOUNDS = (0.01, 0.99)
+
 
 def declare(node: Node, name: str, default: Any, description: str, *, read_only: bool = False,
             bounds: tuple[float, float] | None = None) -> Any:

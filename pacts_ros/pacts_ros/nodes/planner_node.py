@@ -32,7 +32,7 @@ from pacts_interfaces.msg import Lease, PlanStatus, PredicateState
 from pacts_interfaces.srv import SetGoal
 from pacts_ros.interfaces import MessageValidationError, validate_message
 from pacts_ros.nodes.ros_skill_handle import RosSkillHandle
-from pacts_ros.params import apply_changes, declare
+from pacts_ros.params import THRESHOLD_BOUNDS, apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
 
@@ -105,7 +105,7 @@ class PlannerNode(Node):
             engine=declare(self, "engine", "pyperplan", "unified-planning engine",
                            read_only=True),
             threshold=declare(self, "threshold", 0.5, "a belief >= threshold makes an atom true",
-                              bounds=(0.0, 1.0)),
+                              bounds=THRESHOLD_BOUNDS),
             debounce=declare(self, "debounce", 2, "readings a new atom value needs",
                              bounds=(1, 100)),
             skill_timeout_s=declare(self, "skill_timeout_s", 60.0,
@@ -294,7 +294,7 @@ class PlannerNode(Node):
     def flush(self, events) -> None:
         for event in events:
             self.get_logger().info(f"[{event.kind}] {event.message}")
-            self.publish_status(event.message)
+            self.publish_status(event.message, event.kind)
             if event.kind in HOME_AFTER and self.home_client is not None:
                 self.go_home()
         if self.lease_holder != self.executor_.active_skill:
@@ -307,7 +307,9 @@ class PlannerNode(Node):
             return
         self.home_client.call_async(Trigger.Request())
 
-    def publish_status(self, message: str) -> None:
+    def publish_status(self, message: str, event: str = "") -> None:
+        """PlanStatus now (and the goal's feedback); `event` is the executor event kind it
+        reports, empty for a status alone."""
         ex = self.executor_
         status = PlanStatus(
             header=Header(stamp=self.get_clock().now().to_msg(), frame_id=""),
@@ -318,6 +320,7 @@ class PlannerNode(Node):
             active_skill=ex.active_skill,
             replans=ex.replans,
             message=message,
+            event=str(event),
         )
         self.status_pub.publish(status)
         goal = self.action_goal
@@ -325,7 +328,8 @@ class PlannerNode(Node):
             return
         goal.handle.publish_feedback(ExecuteGoal.Feedback(
             state=status.state, plan=status.plan, step=status.step,
-            active_skill=status.active_skill, replans=status.replans, message=message))
+            active_skill=status.active_skill, replans=status.replans, message=message,
+            event=status.event))
         if ex.status.terminal:
             if ex.status is PlanState.CANCELED and goal.handle.is_cancel_requested:
                 goal.end(None, message)

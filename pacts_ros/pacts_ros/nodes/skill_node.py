@@ -29,9 +29,8 @@ from pacts_ros.nodes.skill_runner import (
     check_execute_steps,
     check_sample_ahead,
     check_state_names,
-    check_threshold,
 )
-from pacts_ros.params import apply_changes, declare
+from pacts_ros.params import THRESHOLD_BOUNDS, apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
 
@@ -56,7 +55,7 @@ class SkillNode(LifecycleNode):
                 "observations before a chunk's rows run out to sample the next",
                 bounds=(0, 1024))
         self.threshold = declare(self, "threshold", 0.5, "a belief >= threshold is published "
-                                 "as true in next_state", bounds=(0.0, 1.0))
+                                 "as true in next_state", bounds=THRESHOLD_BOUNDS)
         self.lease_s = declare(self, "lease_s", 1.0, "an enabled skill stops when the "
                                "planner's lease naming it is older than this", bounds=(0.1, 60.0))
         self.device = declare(self, "device", "cpu", "torch device", read_only=True)
@@ -152,8 +151,6 @@ class SkillNode(LifecycleNode):
     def reconfigure(self, changes: dict) -> None:
         """Live parameters, checked as a whole before any takes effect (also before configure,
         when they are read at the next configure)."""
-        if "threshold" in changes:
-            check_threshold(changes["threshold"])
         if self.runner is not None:
             execute_steps = changes.get("execute_steps", self.runner.execute_steps)
             sample_ahead = changes.get("sample_ahead_steps", self.runner.sample_ahead)

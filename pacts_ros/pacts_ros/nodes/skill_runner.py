@@ -102,12 +102,6 @@ def check_sample_ahead(sample_ahead: int, execute_steps: int) -> int:
     return sample_ahead
 
 
-def check_threshold(threshold: float) -> float:
-    if not 0.0 < threshold < 1.0:
-        raise ValueError(f"threshold must lie in (0, 1), got {threshold}")
-    return threshold
-
-
 def check_state_names(names: list[str], expected: list[str], skill: str) -> None:
     """Refuse an observation whose named state is not in the checkpoint's order."""
     if not names or not expected or list(names) == expected:
