@@ -1,6 +1,7 @@
 """The `pacts` command: subcommands are registered by each package under `pacts.commands`."""
 
 import argparse
+import os
 import sys
 from importlib.metadata import entry_points
 
@@ -23,10 +24,30 @@ def build_parser(verb: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+# The project's own errors (bad datasets, checkpoints, PDDL, configs: all ValueErrors that name
+# the problem) and missing or unreadable files: one line for the user, not a traceback.
+KNOWN_ERRORS = (ValueError, OSError, LookupError)
+DEBUG_VARIABLE = "PACTS_DEBUG"  # set to 1 for the traceback of a known error
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(argv[0] if argv else None).parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except KNOWN_ERRORS as exc:
+        if os.environ.get(DEBUG_VARIABLE) == "1":
+            raise
+        print(f"pacts {args.command}: error: {one_line(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+def one_line(exc: BaseException) -> str:
+    """The error's message on one line (a KeyError's repr quotes it; multi-line ones join)."""
+    text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+    return " ".join(str(text).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

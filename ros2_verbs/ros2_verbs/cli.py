@@ -5,6 +5,7 @@ wheels). Arguments and output follow ros2's, so habits and scripts carry over.""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import (
@@ -21,6 +22,10 @@ from . import (
 )
 from .cli_common import CliError
 from .discovery import use_safe_defaults
+
+# Bad input (types, YAML, launch files, names) and missing files: one line, not a traceback.
+KNOWN_ERRORS = (CliError, ValueError, OSError, LookupError)
+DEBUG_VARIABLE = "PACTS_DEBUG"  # set to 1 for the traceback
 
 VERBS = (cli_run, cli_launch, cli_node, cli_lifecycle, cli_topic, cli_service, cli_action,
          cli_param, cli_interface, cli_bag)
@@ -47,8 +52,11 @@ def main(argv: list[str] | None = None) -> int:
         args, extra = parser.parse_args(argv), []
     try:
         return int(args.func(args, extra) or 0)
-    except CliError as exc:
-        print(f"pacts-ros {args.verb}: error: {exc}", file=sys.stderr)
+    except KNOWN_ERRORS as exc:
+        if os.environ.get(DEBUG_VARIABLE) == "1":
+            raise
+        text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        print(f"pacts-ros {args.verb}: error: {' '.join(str(text).split())}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 0

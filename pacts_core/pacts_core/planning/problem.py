@@ -43,8 +43,10 @@ def _header_name(expr: SExpr, key: str, what: str) -> str:
 class PlanningProblem:
     """A grounded STRIPS problem (with negative preconditions), read from PDDL."""
 
-    def __init__(self, *, domain_pddl: str, problem_pddl: str, source: str = "PDDL strings"):
-        domain_what, problem_what = f"domain ({source})", f"problem ({source})"
+    def __init__(self, *, domain_pddl: str, problem_pddl: str, source: str = "PDDL strings",
+                 paths: tuple[str, str] | None = None):
+        domain_what, problem_what = (f"domain ({source})", f"problem ({source})") if paths is None \
+            else (f"domain {paths[0]}", f"problem {paths[1]}")
         self.domain_name = _header_name(parse_sexpr(domain_pddl, what=domain_what), "domain",
                                         domain_what)
         problem_domain = _header_name(parse_sexpr(problem_pddl, what=problem_what), ":domain",
@@ -78,7 +80,8 @@ class PlanningProblem:
                 raise PddlError(f"PDDL file not found: {path}")
             texts.append(path.read_text(encoding="utf-8-sig"))
         return cls(domain_pddl=texts[0], problem_pddl=texts[1],
-                   source=f"{domain_path}, {problem_path}")
+                   source=f"{domain_path}, {problem_path}",
+                   paths=(str(domain_path), str(problem_path)))
 
     @classmethod
     def from_strings(cls, domain_pddl: str, problem_pddl: str) -> "PlanningProblem":

@@ -18,24 +18,35 @@ SExpr = str | list["SExpr"]
 
 
 def parse_sexpr(text: str, *, what: str = "PDDL expression") -> SExpr:
-    """Parse exactly one s-expression; PDDL is case-insensitive, so names come back lower case."""
+    """Parse exactly one s-expression; PDDL is case-insensitive, so names come back lower case.
+    Errors in a text of several lines name the line."""
     where = f"{what} {text!r}" if len(text) <= _QUOTE_LIMIT else what
-    tokens = _TOKEN.findall(_COMMENT.sub(" ", text.lower()))
+    blanked = _COMMENT.sub(lambda m: " " * len(m.group()), text.lower())  # offsets kept
+
+    def line(offset: int) -> str:
+        return f" at line {text.count(chr(10), 0, offset) + 1}" if "\n" in text else ""
+
+    tokens = list(_TOKEN.finditer(blanked))
     if not tokens:
         raise PddlError(f"{where} is empty")
     stack: list[list[SExpr]] = [[]]
-    for token in tokens:
+    opened: list[int] = []  # offsets of the '(' still open
+    for match in tokens:
+        token = match.group()
         if token == "(":
             stack.append([])
+            opened.append(match.start())
         elif token == ")":
             if len(stack) == 1:
-                raise PddlError(f"{where} has an unbalanced ')'")
+                raise PddlError(f"{where} has an unbalanced ')'{line(match.start())}")
             closed = stack.pop()
+            opened.pop()
             stack[-1].append(closed)
         else:
             stack[-1].append(token)
     if len(stack) > 1:
-        raise PddlError(f"{where} is missing {len(stack) - 1} closing ')'")
+        raise PddlError(f"{where} is missing {len(stack) - 1} closing ')' (the '('"
+                        f"{line(opened[-1])} is never closed)")
     top = stack[0]
     if len(top) != 1:
         raise PddlError(f"{where} holds {len(top)} expressions where one was expected")

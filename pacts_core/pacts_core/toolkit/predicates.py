@@ -7,7 +7,12 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import pyparsing
+from unified_planning.exceptions import UPException
 from unified_planning.io import PDDLReader
+
+from pacts_core.planning.errors import PddlError
+from pacts_core.planning.sexpr import parse_sexpr
 
 DOMAIN_NAME = re.compile(r"\(\s*define\s*\(\s*domain\s+([^\s()]+)", re.IGNORECASE)
 GROUND_TERM = re.compile(r"^\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)$")
@@ -52,7 +57,12 @@ class GroundDomain:
             if not Path(path).is_file():
                 raise FileNotFoundError(f"PDDL file {path} does not exist")
         self.domain_path, self.problem_path = Path(domain), Path(problem)
-        self.problem = PDDLReader().parse_problem(str(domain), str(problem))
+        for path, what in ((self.domain_path, "domain"), (self.problem_path, "problem")):
+            parse_sexpr(path.read_text(encoding="utf-8-sig"), what=f"{what} {path}")
+        try:
+            self.problem = PDDLReader().parse_problem(str(domain), str(problem))
+        except (SyntaxError, pyparsing.ParseBaseException, UPException) as exc:
+            raise PddlError(f"PDDL {domain}, {problem}: {exc}") from exc
         named = DOMAIN_NAME.search(self.domain_path.read_text())
         self.name = named.group(1).lower() if named else self.domain_path.stem
         self.atoms: list[str] = []

@@ -87,6 +87,10 @@ class RunConfig:
 
     def __post_init__(self):
         if isinstance(self.train, dict):
+            unknown = sorted(set(self.train) - set(TrainConfig.__dataclass_fields__))
+            if unknown:
+                raise ValueError(f"unknown train keys {unknown}; expected "
+                                 f"{sorted(TrainConfig.__dataclass_fields__)}")
             self.train = TrainConfig(**self.train)
         if self.approach not in APPROACHES:
             raise ValueError(
