@@ -14,6 +14,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
+  <exec_depend>sim_bridge</exec_depend>  <!-- the simulators sim_bridge_node runs -->
+  <exec_depend>ros2_verbs</exec_depend>  <!-- pacts-demo and compose-eval launch and record with it -->
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

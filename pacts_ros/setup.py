@@ -17,7 +17,15 @@ setup(
         *[("share/" + package_name + "/" + d[3:], glob(d + "/*.*"))
           for d in glob("../pddl/*") + glob("../models/*/*")],
     ],
-    install_requires=["setuptools"],
+    # rclpy and the message packages come from ROS (apt, or the ros-jazzy-* wheels of
+    # requirements.txt); robosuite (optional, robosuite envs) from requirements.txt.
+    install_requires=[
+        "pacts_core",
+        "ros2_verbs",
+        "numpy>=2.0,<3",
+        "pyyaml>=6",
+        "rerun-sdk>=0.41",
+    ],
     zip_safe=True,
     maintainer="PACTS team",
     maintainer_email="pacts@example.com",
@@ -28,6 +36,7 @@ setup(
         "console_scripts": [
             "skill_node = pacts_ros.nodes.skill_node:main",
             "planner_node = pacts_ros.nodes.planner_node:main",
+            "sim_bridge_node = pacts_ros.nodes.sim_bridge_node:main",
             "component_container = pacts_ros.nodes.component_container:main",
             "lifecycle_manager = pacts_ros.nodes.lifecycle_manager:main",
             "pacts-demo = pacts_ros.demo:main",
@@ -37,6 +46,7 @@ setup(
         "rclpy_components": [
             "SkillNode = pacts_ros.nodes.skill_node:SkillNode",
             "PlannerNode = pacts_ros.nodes.planner_node:PlannerNode",
+            "SimBridgeNode = pacts_ros.nodes.sim_bridge_node:SimBridgeNode",
             "LifecycleManager = pacts_ros.nodes.lifecycle_manager:LifecycleManager",
         ],
     },

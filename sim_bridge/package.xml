@@ -3,16 +3,10 @@
 <package format="3">
   <name>sim_bridge</name>
   <version>0.1.0</version>
-  <description>Simulators (gymnasium envs), scripted experts, predicate oracles and the ROS bridge node.</description>
+  <description>Simulators (gymnasium envs), scripted experts, predicate oracles and demonstration recorders: no ROS (the bridge node that puts them on the graph is pacts_ros sim_bridge_node).</description>
   <maintainer email="pacts@example.com">PACTS team</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>pacts_ros</exec_depend>
-  <exec_depend>pacts_interfaces</exec_depend>
   <exec_depend>pacts_core</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-shapely</exec_depend>

@@ -10,15 +10,24 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=["setuptools"],
+    # robosuite (the robosuite envs only) comes from requirements.txt: it pins old numpy.
+    install_requires=[
+        "pacts_core",
+        "numpy>=2.0,<3",
+        "gymnasium>=1.2",
+        "pymunk>=7,<8",
+        "shapely>=2",
+        "mujoco>=3.3,<=3.9",
+        "pillow>=10",
+        "scipy>=1.13",
+        "tqdm>=4.66",
+    ],
     zip_safe=True,
     maintainer="PACTS team",
     maintainer_email="pacts@example.com",
-    description="Simulators, scripted experts, predicate oracles and the ROS bridge node.",
+    description="Simulators, scripted experts, predicate oracles and demonstration recorders.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": ["sim_bridge_node = sim_bridge.bridge_node:main"],
         "pacts.commands": ["record-demos = sim_bridge.record:register"],
-        "rclpy_components": ["SimBridgeNode = sim_bridge.bridge_node:SimBridgeNode"],
     },
 )

@@ -214,14 +214,14 @@ def test_container_launch_holds_the_same_nodes_as_components(tmp_path, launch):
     assert {n: params for n, (_, params) in components.items()} == \
         {p.label.rsplit("-", 1)[0]: launched_parameters(p) for p in separate}
     assert components["planner"][0] == "pacts_ros::PlannerNode"
-    assert components["sim_bridge"][0] == "sim_bridge::SimBridgeNode"
+    assert components["sim_bridge"][0] == "pacts_ros::SimBridgeNode"
 
 
 @pytest.mark.parametrize("plugin, problem", [
     ("SkillNode", "expected '<package>::<Class>'"),
     ("no_such_pkg::X", "package 'no_such_pkg' is not installed"),
     ("pacts_ros::Nope", "pacts_ros offers: pacts_ros::LifecycleManager, pacts_ros::PlannerNode, "
-                        "pacts_ros::SkillNode"),
+                        "pacts_ros::SimBridgeNode, pacts_ros::SkillNode"),
 ])
 def test_unknown_components_are_named(plugin, problem):
     with pytest.raises(ValueError, match=re.escape(problem)):

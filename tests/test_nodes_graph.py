@@ -49,7 +49,7 @@ def test_planner_refuses_bad_goals_keeps_serving_and_notices_a_killed_skill(tmp_
     from pacts_ros.graph_client import GraphClient
 
     processes = [
-        node("sim_bridge", "sim_bridge_node", "--ros-args", "-p", "env:=cube_packing"),
+        node("pacts_ros", "sim_bridge_node", "--ros-args", "-p", "env:=cube_packing"),
         node("pacts_ros", "skill_node", "--ros-args", "-r", "__node:=pack_red",
              "-p", "skill:=pack_red", "-p", f"checkpoint:={checkpoint}"),
         node("pacts_ros", "planner_node", "--ros-args",

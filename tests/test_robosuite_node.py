@@ -10,7 +10,7 @@ use_test_domain()
 @pytest.fixture(scope="module")
 def bridge():
     process = Process([__import__("sys").executable, "-P", "-m", "ros2_verbs.cli", "run",
-                       "sim_bridge", "sim_bridge_node", "--ros-args", "-p",
+                       "pacts_ros", "sim_bridge_node", "--ros-args", "-p",
                        "env:=robosuite_pick_place", "-p", "seed:=3"],
                       env={"OMP_NUM_THREADS": "1"})
     process.wait_for_line("robosuite_pick_place at 20 Hz", timeout=120, stream="stderr")

@@ -19,7 +19,7 @@ launch:
     unless: $(var container)
     children:
     - node: &sim_bridge
-        pkg: sim_bridge
+        pkg: pacts_ros
         exec: sim_bridge_node
         name: sim_bridge
         param:

@@ -1,6 +1,6 @@
 """sim_bridge_node: the simulator standing in for the robot on the ROS graph.
 
-ros2 run sim_bridge sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
+ros2 run pacts_ros sim_bridge_node --ros-args -p env:=cube_packing -p camera:=true
 
 One commander: the robot applies only chunks from the skill that the planner's lease names
 (/planner/lease), and only while the lease is renewed; others are dropped and counted in
@@ -13,18 +13,18 @@ from collections import Counter, OrderedDict
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from pacts_ros.interfaces import MessageValidationError, action_chunk_array
-from pacts_ros.params import declare
-from pacts_ros.spin import spin_nodes
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
+from sim_bridge.bridge import SimBridge
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from pacts_interfaces.msg import ActionChunk, Lease, Observation, PredicateState
 from pacts_interfaces.srv import Perturb
-from sim_bridge.bridge import SimBridge
+from pacts_ros.interfaces import MessageValidationError, action_chunk_array
+from pacts_ros.params import declare
+from pacts_ros.spin import spin_nodes
 
 
 class SimBridgeNode(Node):
