@@ -23,17 +23,17 @@ import argparse
 import json
 import multiprocessing as mp
 import os
-import signal
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from pacts_ros.demo import start_stack, stop_stack
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from ros2_verbs.discovery import use_safe_defaults
 from sensor_msgs.msg import CompressedImage
 from std_srvs.srv import SetBool, Trigger
 from tqdm import tqdm
@@ -177,26 +177,12 @@ class StackClient(Node):
         return future.result()
 
 
-def start_stack(launch: str, container: bool, log: Path) -> subprocess.Popen:
-    cmd = [sys.executable, "-P", "-m", "ros2_verbs.cli", "launch", "pacts_ros",
-           launch, f"container:={str(container).lower()}", "camera:=false"]
-    return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT,
-                            start_new_session=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
-
-
-def stop_stack(stack: subprocess.Popen) -> int:
-    stack.send_signal(signal.SIGINT)
-    try:
-        return stack.wait(60)
-    except subprocess.TimeoutExpired:
-        os.killpg(stack.pid, signal.SIGKILL)
-        return stack.wait()
-
-
 def stack_run(stack_name: str, container: bool, out: Path) -> dict:
     spec = STACKS[stack_name]
     started = time.monotonic()
-    stack = start_stack(spec["launch"], container, out / f"{stack_name}_container_{container}.log")
+    stack = start_stack(f"launch/{spec['launch']}",
+                        [f"container:={str(container).lower()}", "camera:=false"],
+                        out / f"{stack_name}_container_{container}.log")
     client = StackClient(spec["skills"])
     result: dict = {"stack": stack_name, "container": container}
     try:
@@ -232,7 +218,7 @@ def stack_run(stack_name: str, container: bool, out: Path) -> dict:
         result["skill_loop_hz_min"] = min(rates)
     finally:
         client.destroy_node()
-        result["exit_code"] = stop_stack(stack)
+        result["exit_code"] = stop_stack(stack, timeout=60.0)
     return result
 
 
@@ -243,8 +229,8 @@ def main() -> int:
     parser.add_argument("--stack", choices=sorted(STACKS), default="cube_packing")
     parser.add_argument("--no-transport", action="store_true", help="time only the stack")
     args = parser.parse_args()
-    os.environ.setdefault("ROS_DOMAIN_ID", "42")
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_safe_defaults()
+    os.environ["OMP_NUM_THREADS"] = "1"  # inherited by the stack's processes
     rclpy.init()
     report: dict = {"rmw": rclpy.utilities.get_rmw_implementation_identifier(),
                     "transport": {}, "stack": []}
