@@ -187,7 +187,7 @@ def run_compose_eval(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("compose-eval", help="composition success over the ROS graph")
     parser.add_argument("--out", default="outputs/compose_eval",
-                        help="folder for report.md, report.json and the stack's logs")
+                        help="folder for report.md, results.json and the stack's logs")
     parser.add_argument("--env", choices=sorted(TASKS), default="cube_packing",
                         help="the stack to compose (its launch file and objects)")
     parser.add_argument("--seeds", type=int, default=1, help="repetitions of the 15 goals")
