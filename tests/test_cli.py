@@ -229,7 +229,7 @@ def test_topic_echo_prints_yaml_and_reads_latched_topics(producer, capsys):
     assert code == 0
     assert out == ("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: ''\n"
                    "goal: (packed red)\nstate: 2\nplan:\n- pack_red\n- pack_blue\nstep: 1\n"
-                   "active_skill: pack_red\nreplans: 0\nmessage: latched\n---\n")
+                   "active_skill: pack_red\nreplans: 0\nmessage: latched\nevent: ''\n---\n")
     code, out, _ = run(capsys, "topic", "echo", "/cli_status", "--once", "--timeout", "1.0",
                        "--qos-durability", "volatile")
     assert (code, out) == (0, "")  # a volatile reader never sees the old sample
