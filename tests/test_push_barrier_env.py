@@ -332,3 +332,22 @@ def test_through_start_options_place_the_block_past_the_gap():
     assert others == {(False, False), (True, False), (True, True)}  # the L: all three states
     with pytest.raises(ValueError, match="unknown block 'x'"):
         through_start_options("x", 0)
+
+
+def test_through_starts_keep_the_other_block_off_the_goal():
+    """Placed through, a block keeps GOAL_CLEARANCE px from the other block's goal (without
+    that, 18 of 80 starts put it within 20 px: the agent could not get round to align)."""
+    from sim_bridge.envs.push_barrier import GOAL_CLEARANCE, through_start_options
+
+    env = PushBarrierEnv()
+    gaps = []
+    for block, other in (("t", "l"), ("l", "t")):
+        for seed in range(20_000, 20_040):
+            env.reset(seed=seed, options=through_start_options(block, seed))
+            assert env.goal_obstruction(block) is None
+            if env.world.through(other) and env.coverages()[other] < 0.95:  # placed through
+                gaps.append(env.world.block_polygon(other).distance(env.world.goal_polygons[block]))
+    assert len(gaps) > 15 and min(gaps) >= GOAL_CLEARANCE
+    env.reset(seed=0, options={"through": ["t"], "aligned": ["l"]})
+    env.world.set_block_pose("l", env.layout.goal_poses["t"])  # the L on the T's goal
+    assert "'l' lies 0 px from the goal of 't'" in env.goal_obstruction("t")

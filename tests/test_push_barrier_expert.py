@@ -1,11 +1,16 @@
-"""PushBarrier scripted expert: success over 20 seeds within the episode limit, smooth bounded
-motion, skill labels that follow the predicates, single-skill starts, argument checks."""
+"""PushBarrier scripted expert: success over 20 seeds within the episode limit, bounded
+motion, skill labels that follow the predicates, single-skill starts, argument checks; and the
+earlier queued expert, kept for comparison."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from sim_bridge.experts.push_barrier import PushBarrierExpert, PushBarrierExpertConfig
+from sim_bridge.experts.push_barrier import PushBarrierExpert, PushBarrierExpertConfig, scene_order
 from sim_bridge.experts.push_barrier_planner import PushPlannerConfig
+from sim_bridge.experts.push_barrier_queued import (
+    QueuedPushBarrierExpert,
+    QueuedPushBarrierExpertConfig,
+)
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 
@@ -35,8 +40,9 @@ def episodes():
     env = gym.make("PACTS/PushBarrier-v0")  # the registered limit: 1000 control steps
     runs = []
     for seed in SEEDS:
-        expert = PushBarrierExpert(seed=seed)
-        runs.append(rollout(env, expert, seed) | {"order": list(expert.order)})
+        order = scene_order(seed)  # as the recorder draws it
+        run = rollout(env, PushBarrierExpert(seed=seed), seed, order=order)
+        runs.append(run | {"order": order})
     env.close()
     return runs
 
@@ -46,25 +52,23 @@ def test_expert_reaches_max_reward_in_at_least_95_percent_of_20_seeds(episodes):
     successes = sum(run["success"] for run in episodes)
     assert successes >= 19, f"{successes}/20 seeds aligned both blocks within 1000 steps"
     lengths = [len(run["action"]) for run in episodes if run["success"]]
-    assert max(lengths) < 900 and np.median(lengths) < 650  # measured: median ~550, max ~670
+    assert max(lengths) < 720 and np.median(lengths) < 600  # measured: median 546, max 640
     orders = {tuple(run["order"]) for run in episodes}
-    assert orders == {("t", "l"), ("l", "t")}  # both random orders were demonstrated
+    assert orders == {("t", "l"), ("l", "t")}  # both orders were demonstrated
 
 
 @pytest.mark.slow
-def test_expert_motion_is_smooth_and_bounded(episodes):
-    cfg = PushPlannerConfig()
-    speed = cfg.travel_speed
+def test_expert_motion_is_bounded(episodes):
+    lead = PushBarrierExpertConfig().farthest_target
+    speed = gym.make("PACTS/PushBarrier-v0").unwrapped.layout.agent_max_speed / 10.0
     for run in episodes:
+        # The target lies at most a travel lead from the agent, so it never runs far ahead.
+        offset = np.linalg.norm(run["action"] - run["agent"][:-1], axis=1)
+        assert offset.max() <= lead + 1.0  # + 1: a path may pass the agent 1 px off
         step = np.linalg.norm(np.diff(run["action"], axis=0), axis=1)
-        assert step.max() <= speed + 1e-3  # the commanded target never jumps
-        # the commanded velocity turns by at most turn_accel at a corner, plus up to one step's
-        # acceleration on either side where a corner falls inside a step (measured max ~18.5)
-        velocity_change = np.linalg.norm(np.diff(run["action"], n=2, axis=0), axis=1)
-        assert velocity_change.max() <= cfg.turn_accel + 2 * cfg.accel
+        assert np.median(step) < 12.0 and step.max() < 2 * lead + speed
         agent_step = np.linalg.norm(np.diff(run["agent"], axis=0), axis=1)
-        # the critically damped PD agent does not overshoot the target's speed
-        assert agent_step.max() <= speed + 0.5
+        assert agent_step.max() <= speed + 1e-6  # the env's speed cap, per control step
 
 
 @pytest.mark.slow
@@ -93,24 +97,26 @@ def test_expert_runs_a_single_skill_from_a_reset_option():
 def test_expert_rejects_bad_orders_and_configs():
     env = gym.make("PACTS/PushBarrier-v0")
     env.reset(seed=0)
-    expert = PushBarrierExpert(seed=0)
-    with pytest.raises(ValueError, match="order"):
-        expert.reset(env, order=["t", "t"])
-    with pytest.raises(ValueError, match="order"):
-        expert.reset(env, order=["t", "x"])
+    for expert in (PushBarrierExpert(seed=0), QueuedPushBarrierExpert(seed=0)):
+        with pytest.raises(ValueError, match="order"):
+            expert.reset(env, order=["t", "t"])
+        with pytest.raises(ValueError, match="order"):
+            expert.reset(env, order=["t", "x"])
     with pytest.raises(RuntimeError, match="reset"):
         PushBarrierExpert().act(None)
+    with pytest.raises(ValueError, match="corridor_angle"):
+        PushBarrierExpertConfig(corridor_angle=0.0)
     with pytest.raises(ValueError, match="finish_coverage"):
-        PushBarrierExpertConfig(finish_coverage=1.5)
+        QueuedPushBarrierExpertConfig(finish_coverage=1.5)
     with pytest.raises(ValueError, match="finalists"):
         PushPlannerConfig(candidates=2, finalists=3)
 
 
-def test_a_push_whose_block_moves_before_the_agent_does_is_skipped_not_a_crash():
+def test_queued_expert_skips_a_push_whose_block_moves_before_the_agent_does():
     # Seed 2130 once raised IndexError: a scouted push touched a block that was still
     # settling at zero reach, leaving an empty target list. Now that candidate is dropped.
     env = gym.make("PACTS/PushBarrier-v0")
-    record = rollout(env, PushBarrierExpert(seed=2130), 2130)
+    record = rollout(env, QueuedPushBarrierExpert(seed=2130), 2130)
     assert record["success"]
 
 

@@ -15,6 +15,7 @@ from sim_bridge.experts.push_barrier import (
     PushBarrierExpert,
     demonstration,
     record_push_barrier,
+    scene_order,
 )
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -48,7 +49,8 @@ def test_episodes_match_a_replay_of_their_seed(dataset):
     """Episode k is attempt k (both succeed): replaying seed SEED + k reproduces it exactly."""
     env = gym.make("PACTS/PushBarrier-v0")
     for k in range(2):
-        frames = demonstration(env, PushBarrierExpert(seed=SEED + k), seed=SEED + k)
+        frames = demonstration(env, PushBarrierExpert(seed=SEED + k), seed=SEED + k,
+                               order=scene_order(SEED + k))
         episode = dataset.episode(k)
         np.testing.assert_array_equal(episode["observation.state"], frames["observation.state"])
         np.testing.assert_array_equal(episode["action"], frames["action"])
@@ -89,9 +91,9 @@ def test_recorder_refuses_bad_arguments(tmp_path):
         record_push_barrier(tmp_path / "taken", episodes=1, seed=0, camera=False)
     with pytest.raises(ValueError, match="episodes"):
         record_push_barrier(tmp_path / "new", episodes=0, seed=0, camera=False)
-    with pytest.raises(ValueError, match="candidates"):  # a nested planner field is checked
+    with pytest.raises(ValueError, match="contact_spacing"):  # a nested field is checked
         record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
-                            expert={"planner": {"candidates": 0}})
+                            expert={"aligner": {"contact_spacing": 0}})
     with pytest.raises(ValueError, match="close_barrier_late"):
         record_push_barrier(tmp_path / "new", episodes=1, seed=0, camera=False,
                             close_barrier_late=1.5)

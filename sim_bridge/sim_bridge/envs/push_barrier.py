@@ -24,6 +24,7 @@ NUDGE_ANGLE = 0.35  # +- rad
 THROUGH_REGION = ((314.0, 70.0), (450.0, 440.0))  # where a block placed `through` may sit
 THROUGH_MAX_COVERAGE = 0.5  # a block placed `through` is clearly not yet aligned
 CLEARANCE = 32.0  # px between blocks placed by reset or nudge: room for the agent to pass
+GOAL_CLEARANCE = 32.0  # px between a block placed `through` and another block's goal pose
 PLACEMENT_TRIES = 200
 
 
@@ -40,7 +41,9 @@ def align_start_options(block: str, seed: int) -> dict:
 def through_start_options(block: str, seed: int) -> dict:
     """Reset options of a seeded alignment start for `block`: the barrier open, the block just
     through the gap, and the other block, drawn from the seed, still on the start side, through
-    or aligned (1/3 each): the states an alignment skill meets once a transit skill is done."""
+    or aligned (1/3 each): the states an alignment skill meets once a transit skill is done.
+    The env places no `through` block within GOAL_CLEARANCE px of another block's goal, so every
+    such start can be aligned (`goal_obstruction` names what blocks a goal otherwise)."""
     if block not in BLOCK_NAMES:
         raise ValueError(f"unknown block {block!r}; known: {list(BLOCK_NAMES)}")
     rng = np.random.default_rng(seed)
@@ -267,6 +270,23 @@ class PushBarrierEnv(gym.Env):
         agent = shapely.Point(self.world.agent_position).buffer(self.layout.agent_radius + 1.0)
         return not poly.intersects(agent)
 
+    def goal_obstruction(self, name: str) -> str | None:
+        """Why block `name` cannot be aligned from here (another block within GOAL_CLEARANCE px
+        of its goal, where the agent could not get round), or None: an evaluation skips and
+        reports such starts."""
+        goal = self.world.goal_polygons[name]
+        for other in BLOCK_NAMES:
+            gap = self.world.block_polygon(other).distance(goal)
+            if other != name and gap < GOAL_CLEARANCE:
+                return f"block {other!r} lies {gap:.0f} px from the goal of {name!r}"
+        return None
+
+    def _clear_of_goals(self, name: str, pose) -> bool:
+        """Whether block `name` at `pose` keeps GOAL_CLEARANCE px from the other blocks' goals."""
+        poly = self.world.block_polygon(name, pose)
+        return all(poly.distance(self.world.goal_polygons[b]) >= GOAL_CLEARANCE
+                   for b in BLOCK_NAMES if b != name)
+
     def _same_side(self, name: str, pose, through: bool) -> bool:
         xs = self.world.block_vertices(name, pose)[:, 0]
         return (
@@ -276,7 +296,8 @@ class PushBarrierEnv(gym.Env):
         )
 
     def _place_through(self, name: str) -> None:
-        """A random pose beyond the barrier that is not aligned, clear of the other block."""
+        """A random pose beyond the barrier that is not aligned, clear of the other block and of
+        its goal."""
         rng = self.np_random
         (x0, y0), (x1, y1) = THROUGH_REGION
         goal_angle = self.layout.goal_poses[name][2]
@@ -287,6 +308,7 @@ class PushBarrierEnv(gym.Env):
             if (
                 self._pose_is_free(name, pose, clearance=CLEARANCE)
                 and self._same_side(name, pose, through=True)
+                and self._clear_of_goals(name, pose)
                 and self.world.coverage(name, pose) < THROUGH_MAX_COVERAGE
             ):
                 self.world.set_block_pose(name, pose)

@@ -1,15 +1,16 @@
 """Scripted expert for PushBarrier and its demonstration recorder.
 
-The expert presses the button (skill open_barrier), then pushes each block, in random order,
-to its goal (align_t, align_l): first to a pose in front of the gap, then through it, then onto
-the goal pose. Every push is chosen by PushPlanner (greedy search over push primitives simulated
-in a private copy of the world). Commanded targets form one continuous path that moves at most
-`travel_speed` px per control step, so the demonstrations have no jumps.
+PushBarrierExpert is a state-feedback policy: every control step it decides afresh from the
+world state alone (no queue, no memory of its own choices), so that a policy that sees the
+state can imitate it. Each step: the pending blocks are those not aligned, in `order`; if the
+barrier is closed while a pending block still has to pass it, the agent heads for the button
+(skill open_barrier); otherwise the first pending block is pushed (align_t, align_l) toward a
+pose chosen from its pose alone: in front of the gap, through it, or its goal. The pushing
+itself is PushAligner's (push_barrier_feedback).
 """
 
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,7 @@ import shapely.ops
 from sim_bridge.envs.push_barrier import through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
-from sim_bridge.experts.push_barrier_paths import ramped_targets_along, shortest_path
-from sim_bridge.experts.push_barrier_planner import PushPlanner, PushPlannerConfig
+from sim_bridge.experts.push_barrier_feedback import PushAligner, PushAlignerConfig, PushProfile
 
 SKILLS = ("open_barrier", "align_t", "align_l")
 STARTS = ("scene", "through")
@@ -29,178 +29,140 @@ TASK = "open the barrier and align both blocks"
 
 @dataclass(frozen=True)
 class PushBarrierExpertConfig:
-    finish_coverage: float = 0.96  # leave a block this well aligned (0.95 counts): a margin
-    gap_clearance: float = 10.0  # px between a block and the barrier at the gap waypoints
-    gap_edge_margin: float = 20.0  # px kept between a block and the gap's edges there
-    pre_gap_tolerance: float = 10.0  # px of keypoint error at which the pre-gap pose is reached
-    press_depth: float = 5.0  # px by which the agent's disc overlaps the button when it stops
-    patience: int = 6  # pushes without gain before an aligned (>= 0.95) block is accepted
-    planner: PushPlannerConfig = field(default_factory=PushPlannerConfig)
+    gap_clearance: float = 10.0
+    """px between the block and the barrier's near face at the pose in front of the gap."""
+    gap_edge_margin: float = 20.0
+    """px between the block and the gap's edge on its own side at the pose in front of it."""
+    past_clearance: float = 20.0
+    """px between the barrier's far face and the block at the pose beyond the gap."""
+    transit_edge_margin: float = 8.0
+    """px kept between the block and the gap's edges at the pose beyond the gap."""
+    corridor_margin: float = 4.0
+    """px inside the gap that a block's y-extent must lie to be pushed straight through."""
+    corridor_angle: float = 0.25
+    """rad from the goal angle within which a block in the corridor is pushed straight through."""
+    press_depth: float = 5.0
+    """px by which the agent's disc is sent onto the button."""
+    fine_error: float = 40.0
+    """px of pose error (the aligner's weighted norm) below which a block nears its goal."""
+    fine_push: PushProfile = field(
+        default_factory=lambda: PushProfile(lead=10.0, reach=30.0, travel_lead=16.0))
+    """How to push a block near its goal: short, slow pushes and slow moves for the last px."""
+    coarse_push: PushProfile = field(
+        default_factory=lambda: PushProfile(lead=30.0, reach=60.0, travel_lead=40.0))
+    """How to push anywhere else (gap poses, the way to the goal), and to go to the button."""
+    aligner: PushAlignerConfig = field(default_factory=PushAlignerConfig)
+    """The pushing itself."""
 
     def __post_init__(self):
-        if not 0 < self.finish_coverage <= 1:
-            raise ValueError(f"finish_coverage must be in (0, 1], got {self.finish_coverage}")
-        if self.gap_clearance < 0 or self.gap_edge_margin < 0:
-            raise ValueError("gap_clearance and gap_edge_margin must be >= 0")
-        if self.press_depth <= 0:
-            raise ValueError(f"press_depth must be positive, got {self.press_depth}")
-        if self.pre_gap_tolerance <= 0 or self.patience < 1:
-            raise ValueError("pre_gap_tolerance must be positive and patience >= 1")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float | int) and value < 0:
+                raise ValueError(f"{f.name} must be >= 0, got {value}")
+        if self.press_depth <= 0 or self.corridor_angle <= 0:
+            raise ValueError("press_depth and corridor_angle must be positive")
+
+    @property
+    def farthest_target(self) -> float:
+        """px: no target lies farther than this from the agent."""
+        return max(max(p.lead, p.travel_lead) for p in (self.fine_push, self.coarse_push))
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "PushBarrierExpertConfig":
+        """The config from plain values, nested ones as dicts (--expert-arg aligner.standoff=3)."""
+        nested = {"fine_push": PushProfile, "coarse_push": PushProfile,
+                  "aligner": PushAlignerConfig}
+        values = {k: nested[k](**v) if k in nested and isinstance(v, dict) else v
+                  for k, v in values.items()}
+        return cls(**values)
 
 
 class PushBarrierExpert:
-    """Opens the barrier, then aligns the blocks one by one; `skill` names the current one."""
+    """Opens the barrier, then aligns the blocks in `order`; `skill` names the current skill.
+    Deterministic: the action is a function of the world state and `order` (`seed` is
+    accepted for the recorders' interface and draws nothing)."""
 
     def __init__(self, *, seed: int | None = None, config: PushBarrierExpertConfig | None = None):
         self.config = config or PushBarrierExpertConfig()
-        self.rng = np.random.default_rng(seed)
         self.skill: str | None = None
         self.done = True
         self.env = None
 
     def reset(self, env, order: list[str] | None = None) -> None:
-        """Plan for `env` (already reset); `order` of blocks defaults to a random one."""
-        self.env = env.unwrapped
-        if order is None:
-            order = [BLOCK_NAMES[i] for i in self.rng.permutation(len(BLOCK_NAMES))]
-        order = list(order)
+        """Act on `env` (already reset); blocks in `order`, by default the T first."""
+        order = list(BLOCK_NAMES if order is None else order)
         if sorted(order) != sorted(BLOCK_NAMES):
             raise ValueError(
                 f"order must list each block once, from {list(BLOCK_NAMES)}; got {order}"
             )
+        self.env = env.unwrapped
         self.order = order
-        layout = self.env.layout
-        self.planner = PushPlanner(layout, self.config.planner, seed=int(self.rng.integers(2**31)))
-        world = self.env.world
-        self.waypoints = {b: self._gap_waypoints(b) for b in BLOCK_NAMES}
-        self._phase = {b: "pre_gap" for b in BLOCK_NAMES}
-        self._finished = {b: False for b in BLOCK_NAMES}
-        self._stale = {b: 0 for b in BLOCK_NAMES}
-        self._best = {b: np.inf for b in BLOCK_NAMES}
-        self._queue: deque[np.ndarray] = deque()
-        self._target = world.agent_position.copy()
-        self._escape: tuple[str, np.ndarray] | None = None
+        self.aligner = PushAligner(self.env.world, self.config.aligner)
         self.done = False
         self.skill = None
-        self._choose_skill()
 
-    # ---- the policy ----------------------------------------------------------------------
     def act(self, obs) -> np.ndarray:
+        """The agent target of this step, from the current world state alone."""
         if self.env is None:
             raise RuntimeError("call reset(env) before act(obs)")
-        if self.skill == "open_barrier" and self.env.world.barrier_open:
-            self._queue.clear()  # pressed: stop heading for the button
-        elif self.skill is not None and self.skill.startswith("align_"):
-            if self._gate_blocks(self.skill[-1]):
-                self._queue.clear()  # closed in front of the block: go to the button at once
-        if not self._queue:
-            self._decide()
-        if self._queue:
-            self._target = self._queue.popleft()
-        return np.asarray(self._target, dtype=np.float32)
-
-    def _choose_skill(self) -> str | None:
-        world = self.env.world
-        thr = self.env.layout.success_coverage
-        for b in self.order:
-            coverage = world.coverage(b)
-            if self._finished[b] and coverage < thr:
-                self._finished[b] = False  # knocked out of its goal: go back to it
-            if not self._finished[b] and coverage >= self.config.finish_coverage:
-                self._finished[b] = True
-        pending = [b for b in self.order if not self._finished[b]]
+        world, lay = self.env.world, self.env.layout
+        pending = [b for b in self.order if world.coverage(b) < lay.success_coverage]
         self.done = not pending  # a block knocked off its goal later makes it pending again
         if not pending:
-            return None
-        if self._gate_blocks(pending[0]):
-            self.skill = "open_barrier"
-            return None
-        self.skill = f"align_{pending[0]}"
-        return pending[0]
+            self.skill = f"align_{self.order[-1]}"
+            return world.agent_position.astype(np.float32)
+        if not world.barrier_open and not all(world.through(b) for b in pending):
+            self.skill = "open_barrier"  # the same rule re-opens a barrier closed mid-task
+            return self._to_button().astype(np.float32)
+        block = pending[0]
+        self.skill = f"align_{block}"
+        pose, profile = self.pose_target(block)
+        return self.aligner.target(world, block, pose, profile).astype(np.float32)
 
-    def _gate_blocks(self, block: str) -> bool:
-        """A closed barrier only stops a block that still has to pass it."""
-        world = self.env.world
-        return not world.barrier_open and not world.through(block)
-
-    def _decide(self) -> None:
-        block = self._choose_skill()
-        if self.done:
-            return
-        world = self.env.world
-        if block is None:
-            self._go_to_button()
-            return
-        goal = self._subgoal(block)
-        escape = self._escape[1] if self._escape else None
-        last = self._escape[0] if self._escape else None
-        plan = self.planner.plan(
-            world, block, goal, self._target, escape_normal_local=escape, last_block=last
-        )
-        if plan is None:  # nowhere to push from this time: wait a step, then resample
-            self._queue.append(self._target)
-            return
-        self._queue.extend(plan.targets)
-        self._escape = (block, plan.normal_local)
-        if self._phase[block] == "goal":
-            self._track_progress(block, plan.cost)
-
-    def _track_progress(self, block: str, predicted: float) -> None:
-        """After `patience` pushes that do not improve an aligned block, accept it as it is."""
-        if predicted < self._best[block] - 0.05:
-            self._best[block] = predicted
-            self._stale[block] = 0
-            return
-        self._stale[block] += 1
-        aligned = self.env.world.coverage(block) >= self.env.layout.success_coverage
-        if aligned and self._stale[block] >= self.config.patience:
-            self._finished[block] = True
-
-    def _subgoal(self, block: str) -> np.ndarray:
-        world = self.env.world
+    def pose_target(self, block: str) -> tuple[np.ndarray, PushProfile]:
+        """Where to push `block` next, from its pose alone: a block through the barrier to its
+        goal; one in the corridor (or touching the gap) beyond the gap; any other in front of
+        the gap on its own side."""
+        world, lay, cfg = self.env.world, self.env.layout, self.config
+        goal = np.asarray(lay.goal_poses[block], float)
         if world.through(block):
-            self._phase[block] = "goal"
-            return np.asarray(self.env.layout.goal_poses[block], float)
-        before, after = self.waypoints[block]
-        if self._phase[block] == "pre_gap":
-            error = self.planner.keypoint_cost(block, world.block_pose(block), before)
-            # A block already in the gap (a skill started mid-way) goes on through.
-            if error > self.config.pre_gap_tolerance and not world.in_gap(block):
-                return before
-            self._phase[block] = "post_gap"
-        return after
+            near = self.aligner.pose_error(world, block, goal) <= cfg.fine_error
+            return goal, cfg.fine_push if near else cfg.coarse_push
+        (xmin, ymin), (xmax, ymax) = self._extent(block, goal[2])
+        gy0, gy1 = lay.gap_y
+        vertices = world.block_vertices(block)
+        angle_error = abs((world.block_pose(block)[2] - goal[2] + np.pi) % (2 * np.pi) - np.pi)
+        in_corridor = (vertices[:, 1].min() >= gy0 + cfg.corridor_margin
+                       and vertices[:, 1].max() <= gy1 - cfg.corridor_margin
+                       and angle_error <= cfg.corridor_angle)
+        if in_corridor or world.in_gap(block):
+            low = gy0 + cfg.transit_edge_margin - ymin
+            high = gy1 - cfg.transit_edge_margin - ymax
+            y = float(np.clip(world.block_pose(block)[1], low, high))
+            past = lay.barrier_x[1] + cfg.past_clearance - xmin
+            return np.array([past, y, goal[2]]), cfg.coarse_push
+        below = lay.start_poses[block][1] > (gy0 + gy1) / 2.0  # the block's own side of the gap
+        y = gy1 - cfg.gap_edge_margin - ymax if below else gy0 + cfg.gap_edge_margin - ymin
+        before = lay.barrier_x[0] - cfg.gap_clearance - xmax
+        return np.array([before, y, goal[2]]), cfg.coarse_push
 
-    def _go_to_button(self) -> None:
-        world = self.env.world
-        lay = self.env.layout
-        obstacles = list(self.planner.obstacles(world).values())
-        path = shortest_path(self._target, lay.button_center, obstacles, 0.0, lay.size)
-        # Stop, at rest, where the agent's disc overlaps the pad by press_depth: any overlap
-        # presses it, and the barrier opens with the agent already slow.
+    def _extent(self, block: str, angle: float) -> np.ndarray:
+        """[[xmin, ymin], [xmax, ymax]] of the block's outline about its centre at `angle`."""
+        outline = self.env.world.block_vertices(block, (0.0, 0.0, angle))
+        return np.array([outline.min(axis=0), outline.max(axis=0)])
+
+    def _to_button(self) -> np.ndarray:
+        """A target along the shortest path round the blocks to where the agent's disc lies
+        press_depth px onto the button."""
+        world, lay, aligner = self.env.world, self.env.layout, self.aligner
+        path = aligner.route(world, world.agent_position, np.asarray(lay.button_center))
         line = shapely.LineString(path)
         zone = shapely.box(*world.button_box).buffer(lay.agent_radius - self.config.press_depth)
         inside = shapely.get_coordinates(line.intersection(zone))
-        entry = min(line.project(shapely.Point(c)) for c in inside)
-        path = shapely.get_coordinates(shapely.ops.substring(line, 0.0, entry))
-        cfg = self.config.planner
-        targets = ramped_targets_along(path, cfg.travel_speed, cfg.accel, 0.0, 0.0, cfg.turn_accel)
-        self._queue.extend(targets if targets else [self._target])
-
-    def _gap_waypoints(self, block: str) -> tuple[np.ndarray, np.ndarray]:
-        """Poses just before and just after the gap at the goal angle, on the block's own side
-        of the gap's centre line, so it can be pushed straight through."""
-        lay, cfg = self.env.layout, self.config
-        angle = lay.goal_poses[block][2]
-        rel = self.planner.sim.block_vertices(block, (0.0, 0.0, angle))
-        (xmin, ymin), (xmax, ymax) = rel.min(axis=0), rel.max(axis=0)
-        gy0, gy1 = lay.gap_y
-        centre = (gy0 + gy1) / 2.0 - (ymin + ymax) / 2.0
-        slack = (gy1 - gy0 - (ymax - ymin)) / 2.0
-        side = np.sign(lay.start_poses[block][1] - (gy0 + gy1) / 2.0)
-        y = centre + side * max(0.0, slack - cfg.gap_edge_margin)
-        before = np.array([lay.barrier_x[0] - cfg.gap_clearance - xmax, y, angle])
-        after = np.array([lay.barrier_x[1] + cfg.gap_clearance - xmin, y, angle])
-        return before, after
+        if len(inside):  # stop where the path enters the zone
+            entry = min(line.project(shapely.Point(c)) for c in inside)
+            path = list(shapely.get_coordinates(shapely.ops.substring(line, 0.0, entry)))
+        return aligner.path_target(path, self.config.coarse_push.travel_lead)
 
 
 def record_push_barrier(
@@ -216,9 +178,9 @@ def record_push_barrier(
     start: str = "scene",
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
-    L in random order) as a LeRobot v3 dataset at `out`. Attempt k resets the env, and seeds a
-    fresh expert, with `seed + k` (so each episode replays from its seed alone); failed
-    attempts are skipped. Features: state, action, the oracle's dense predicates
+    L in an order drawn by `scene_order`) as a LeRobot v3 dataset at `out`. Attempt k resets
+    the env, and draws its order, with `seed + k` (so each episode replays from its seed
+    alone); failed attempts are skipped. Features: state, action, the oracle's dense predicates
     (observation.predicates), the executing skill (skill_index, names = SKILLS) and, when
     `camera`, the 96 x 96 camera as video. `expert` holds PushBarrierExpertConfig fields.
     `close_barrier_late`: the fraction of episodes (drawn from each episode's seed) in which the
@@ -236,10 +198,7 @@ def record_push_barrier(
             raise ValueError(f"{name} must lie in [0, 1], got {value}")
     if start not in STARTS:
         raise ValueError(f"start must be one of {STARTS}, got {start!r}")
-    expert = dict(expert or {})
-    if isinstance(expert.get("planner"), dict):  # e.g. --expert-arg planner.candidates=8
-        expert["planner"] = PushPlannerConfig(**expert["planner"])
-    config = PushBarrierExpertConfig(**expert)
+    config = PushBarrierExpertConfig.from_dict(dict(expert or {}))
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     return write_demos(
         out, env_id="PACTS/PushBarrier-v0", name="push_barrier", task=TASK, episodes=episodes,
@@ -248,7 +207,7 @@ def record_push_barrier(
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
             **_closings(s, close_barrier_late, close_barrier_early),
-            **(_through_start(s) if start == "through" else {}),
+            **(_through_start(s) if start == "through" else {"order": scene_order(s)}),
         ),
         env_kwargs=env_kwargs,
     )
@@ -260,6 +219,12 @@ def _through_start(seed: int) -> dict:
     options = through_start_options(block, seed)
     others = [b for b in BLOCK_NAMES if b != block]
     return {"reset_options": options, "order": [block, *others], "until_aligned": block}
+
+
+def scene_order(seed: int) -> list[str]:
+    """The block order of scene episode `seed`, drawn from it: either, so that each align
+    skill is shown from a scene where the other block is still to be done."""
+    return [BLOCK_NAMES[i] for i in np.random.default_rng(seed).permutation(len(BLOCK_NAMES))]
 
 
 def _closings(seed: int, late: float, early: float) -> dict:
