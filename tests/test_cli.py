@@ -512,5 +512,5 @@ def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
 
 
 def cli_run(*args: str):
-    return subprocess.run([sys.executable, "-P", "-m", "ros2_verbs.cli", *args, "--spin-time",
-                           "2"], capture_output=True, text=True, timeout=60)
+    return subprocess.run([sys.executable, "-P", "-m", "ros2_verbs.cli", *args],
+                          capture_output=True, text=True, timeout=60)

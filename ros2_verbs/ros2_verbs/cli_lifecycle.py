@@ -69,10 +69,20 @@ def _all_services(node: Any, include_hidden: bool, complete: bool = True) -> dic
     return found if all(found.values()) or not complete else None
 
 
-def lifecycle_nodes(node: Any, include_hidden: bool, spin_time: float) -> list[str]:
+def _current(node: Any, include_hidden: bool) -> list[str]:
+    services = _all_services(node, include_hidden, complete=False)
+    return [name for name, offered in services.items()
+            if any(s == f"{name}/get_state" and GET_STATE_TYPE in t for s, t in offered)]
+
+
+def lifecycle_nodes(node: Any, include_hidden: bool, spin_time: float,
+                    wanted: str | None = None) -> list[str]:
     """Nodes that offer ~/get_state of type lifecycle_msgs/srv/GetState (ros2lifecycle's
     test), once discovery has shown every node's services (each node has some: its parameter
     services) or spin_time has passed."""
+    if wanted is not None:  # a named node: wait for it rather than for a quiet graph
+        return wait_for(lambda: wanted in _current(node, include_hidden) and
+                        _current(node, include_hidden), spin_time) or []
     settle(node, spin_time)
     services = wait_for(lambda: _all_services(node, include_hidden), spin_time) or \
         _all_services(node, include_hidden, complete=False)
@@ -82,7 +92,7 @@ def lifecycle_nodes(node: Any, include_hidden: bool, spin_time: float) -> list[s
 
 def _find(node: Any, args: argparse.Namespace) -> str:
     name = node_full_name(args.node_name)
-    if name not in lifecycle_nodes(node, args.include_hidden_nodes, args.spin_time):
+    if name not in lifecycle_nodes(node, args.include_hidden_nodes, args.spin_time, name):
         raise CliError("Node not found")
     return name
 
@@ -120,9 +130,9 @@ def list_transitions(args: argparse.Namespace, _extra: list[str]) -> int:
 
 def get_state(args: argparse.Namespace, _extra: list[str]) -> int:
     with cli_node("lifecycle") as node:
-        names = lifecycle_nodes(node, args.include_hidden_nodes, args.spin_time)
-        if args.node_name:
-            wanted = node_full_name(args.node_name)
+        wanted = node_full_name(args.node_name) if args.node_name else None
+        names = lifecycle_nodes(node, args.include_hidden_nodes, args.spin_time, wanted)
+        if wanted:
             if wanted not in names:
                 raise CliError("Node not found")
             names = [wanted]
