@@ -332,21 +332,24 @@ class PushAligner:
         for b in BLOCK_NAMES:
             block = world.block_polygon(b)
             margin = min(self.layout.agent_radius - 1.0, block.distance(shapely.Point(agent)) - 0.5)
-            solid.append(block.buffer(margin))
+            solid.append(block.buffer(margin, quad_segs=2))
         angles = np.linspace(0.0, 2 * np.pi, LEAVE_DIRECTIONS, endpoint=False)
-        best = None
-        for direction in np.column_stack([np.cos(angles), np.sin(angles)]):
-            ray = shapely.LineString([agent, agent + direction * 2 * self.layout.size])
-            crossings = shapely.get_coordinates(ray.intersection(grown.boundary))
-            if len(crossings) == 0:
-                continue
-            out = agent + direction * (np.linalg.norm(crossings - agent, axis=1).min() + 1.0)
-            inside = np.all((out >= 0.0) & (out <= self.layout.size))
-            step = shapely.LineString([agent, out])
-            if inside and not any(step.intersects(s) for s in solid):
-                if best is None or np.linalg.norm(out - agent) < np.linalg.norm(best - agent):
-                    best = out
-        return [] if best is None else [best]
+        directions = np.column_stack([np.cos(angles), np.sin(angles)])
+        far = agent + directions * 2 * self.layout.size
+        rays = shapely.linestrings(np.stack([np.broadcast_to(agent, far.shape), far], axis=1))
+        crossings, ray = shapely.get_coordinates(
+            shapely.intersection(rays, grown.boundary), return_index=True)
+        distance = np.full(LEAVE_DIRECTIONS, np.inf)
+        np.minimum.at(distance, ray, np.linalg.norm(crossings - agent, axis=1))
+        ok = np.isfinite(distance)
+        out = agent + directions * (np.where(ok, distance, 0.0) + 1.0)[:, None]
+        ok &= np.all((out >= 0.0) & (out <= self.layout.size), axis=1)
+        steps = shapely.linestrings(np.stack([np.broadcast_to(agent, out.shape), out], axis=1))
+        for s in solid:
+            ok &= ~shapely.intersects(steps, s)
+        if not ok.any():
+            return []
+        return [out[np.flatnonzero(ok)[np.argmin(distance[ok])]]]
 
     def _travel(self, world, block, agent, outside, start, lead) -> np.ndarray:
         """A target along the way to a contact's pre-contact point `start`: round the blocks to
