@@ -5,11 +5,12 @@ mocap target and finger controls set, then mujoco.mj_step(nstep=25) (one 20 Hz c
 Run: .venv/bin/python benchmarks/bench_cube_packing.py [--repeats N]
 """
 
-import argparse
 import os
-import time
+import sys
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # step_timing, also under python -P
 
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
@@ -17,6 +18,9 @@ import numpy as np  # noqa: E402
 from sim_bridge.envs import cube_packing_scene as scene  # noqa: E402
 from sim_bridge.envs.cube_packing import CubePackingEnv  # noqa: E402
 from sim_bridge.experts.cube_packing import CubePackingExpert  # noqa: E402
+from step_timing import EXPERT_ROW, best_ms_per_step, parse_repeats, print_rows  # noqa: E402
+
+BASELINE = "bare mj_step x 25 (baseline)"
 
 
 def expert_actions(seed: int) -> np.ndarray:
@@ -33,22 +37,8 @@ def expert_actions(seed: int) -> np.ndarray:
     return np.array(actions)
 
 
-def best_ms_per_step(runs: dict, steps: int, repeats: int) -> dict[str, float]:
-    """Best of `repeats` for each run, interleaved so that load from other users of the shared
-    machine hits every row alike; the minimum is the least disturbed measurement."""
-    best = dict.fromkeys(runs, np.inf)
-    for _ in range(repeats):
-        for label, run in runs.items():
-            start = time.perf_counter()
-            run()
-            best[label] = min(best[label], time.perf_counter() - start)
-    return {label: seconds / steps * 1e3 for label, seconds in best.items()}
-
-
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5, help="timed repeats of each row")
-    args = parser.parse_args()
+    repeats = parse_repeats(__doc__.splitlines()[0])
 
     actions = expert_actions(seed=0)
     n = len(actions)
@@ -92,23 +82,19 @@ def main() -> None:
     renders((96, 96))()  # create the GL contexts before timing
     rows = best_ms_per_step(
         {
-            "bare mj_step x 25 (baseline)": bare_physics,
+            BASELINE: bare_physics,
             "env.step, state obs": env_steps,
             "env.step, pixels_state obs": pixel_steps,
             "render 96 x 96": renders((96, 96)),
             "render 240 x 320 (videos)": renders((240, 320)),
-            "expert.act + env.step": expert_episode,
+            EXPERT_ROW: expert_episode,
         },
         n,
-        args.repeats,
+        repeats,
     )
-    baseline = rows["bare mj_step x 25 (baseline)"]
     gl = os.environ["MUJOCO_GL"]
-    print(f"{n} control steps of an expert episode; best of {args.repeats}; MUJOCO_GL={gl}")
-    print(f"{'what':40s} {'ms/step':>8s} {'x baseline':>11s}")
-    for label, ms in rows.items():
-        print(f"{label:40s} {ms:8.3f} {ms / baseline:11.2f}")
-    print(f"expert throughput: {1e3 / rows['expert.act + env.step']:.0f} control steps/s")
+    print(f"{n} control steps of an expert episode; best of {repeats}; MUJOCO_GL={gl}")
+    print_rows(rows, baseline=BASELINE)
     env.close()
     pixel_env.close()
 

@@ -6,7 +6,7 @@ Baselines, run in the same process on the same states:
   - "UP per call": what an adapter without precompilation does on every replan (clone the
     problem, set the state and goal, run UP's negative-conditions remover, solve with pyperplan);
   - "Fast Downward": our planner with the fast-downward engine (a subprocess per plan).
-Targets (the issue): replan <= 10 ms median in process for the shipped domains; an effect
+Targets: replan <= 10 ms median in process for the shipped domains; an effect
 check <= 0.2 ms.
 """
 

@@ -7,16 +7,21 @@ along the path it takes in the env (its velocity set once per control step).
 Run: .venv/bin/python benchmarks/bench_push_barrier.py [--repeats N]
 """
 
-import argparse
-import time
+import sys
+from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
-from sim_bridge.envs.push_barrier import PushBarrierEnv
-from sim_bridge.envs.push_barrier_render import render_world
-from sim_bridge.experts.push_barrier import PushBarrierExpert
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # step_timing, also under python -P
 
-import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+from sim_bridge.envs.push_barrier import PushBarrierEnv  # noqa: E402
+from sim_bridge.envs.push_barrier_render import render_world  # noqa: E402
+from sim_bridge.experts.push_barrier import PushBarrierExpert  # noqa: E402
+from step_timing import EXPERT_ROW, best_ms_per_step, parse_repeats, print_rows  # noqa: E402
+
+import sim_bridge  # noqa: E402, F401  (registers the gymnasium ids)
+
+BASELINE = "bare space.step x 10 (baseline)"
 
 
 def expert_actions(seed: int) -> np.ndarray:
@@ -35,22 +40,8 @@ def expert_actions(seed: int) -> np.ndarray:
     return np.array(actions)
 
 
-def best_ms_per_step(runs: dict, steps: int, repeats: int) -> dict[str, float]:
-    """Best of `repeats` for each run, interleaved so that load from other users of the shared
-    machine hits every row alike; the minimum is the least disturbed measurement."""
-    best = dict.fromkeys(runs, np.inf)
-    for _ in range(repeats):
-        for label, run in runs.items():
-            start = time.perf_counter()
-            run()
-            best[label] = min(best[label], time.perf_counter() - start)
-    return {label: seconds / steps * 1e3 for label, seconds in best.items()}
-
-
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5, help="timed repeats of each row")
-    args = parser.parse_args()
+    repeats = parse_repeats(__doc__.splitlines()[0])
 
     actions = expert_actions(seed=0)
     n = len(actions)
@@ -103,23 +94,19 @@ def main() -> None:
 
     rows = best_ms_per_step(
         {
-            "bare space.step x 10 (baseline)": bare_physics,
+            BASELINE: bare_physics,
             "world.step (PD agent, button)": world_steps,
             "env.step, state obs": env_steps,
             "env.step, pixels_state obs": pixel_steps,
             "render 96 x 96": renders(96),
             "render 512 x 512 (videos)": renders(512),
-            "expert.act + env.step": expert_episode,
+            EXPERT_ROW: expert_episode,
         },
         n,
-        args.repeats,
+        repeats,
     )
-    baseline = rows["bare space.step x 10 (baseline)"]
-    print(f"{n} control steps of an expert episode; best of {args.repeats}")
-    print(f"{'what':40s} {'ms/step':>8s} {'x baseline':>11s}")
-    for label, ms in rows.items():
-        print(f"{label:40s} {ms:8.3f} {ms / baseline:11.2f}")
-    print(f"expert throughput: {1e3 / rows['expert.act + env.step']:.0f} control steps/s")
+    print(f"{n} control steps of an expert episode; best of {repeats}")
+    print_rows(rows, baseline=BASELINE)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ Run: .venv/bin/python -P benchmarks/bench_ros.py [--count N] [--out docs/results
    steps per second that ran a skill's row rather than a held command, from sim_bridge's
    /diagnostics, over the seconds a skill ran (the env runs at 20 Hz).
 Targets: goal -> first action <= 200 ms, stack ready <= 12 s in a container, skill loop
->= 20 Hz for cube packing (issue 16); skill loop >= 10 Hz for robosuite (issue 18).
+>= 20 Hz for cube packing; skill loop >= 10 Hz for robosuite.
 """
 
 import argparse

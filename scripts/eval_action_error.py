@@ -15,19 +15,23 @@ from pathlib import Path
 
 import numpy as np
 from pacts_core.data.lerobot import LeRobotDataset
-from pacts_core.evaluation.skill_eval import samples_against_expert
+from pacts_core.evaluation.skill_eval import action_errors
 from pacts_core.inference import load_policy
 from sim_bridge.envs.push_barrier_layout import PushBarrierLayout
 from sim_bridge.envs.push_barrier_world import PushBarrierWorld
 
-SAMPLES = 16
-COMPARED = 8  # actions per chunk compared: the part a chunk executes
 BANDS = ((0.8, 0.9), (0.9, 0.95))
 
 
 def block_coverage(world: PushBarrierWorld, block: str, state: np.ndarray, names: list[str]):
     x, y, s, c = (state[names.index(f"{block}_{k}")] for k in ("x", "y", "sin", "cos"))
     return world.coverage(block, (x, y, np.arctan2(s, c)))
+
+
+def px_error(sampled: np.ndarray, expert: np.ndarray) -> tuple[float, float]:
+    """Mean px per step of each sample: the best and the median of them."""
+    error = np.linalg.norm(sampled - expert[None], axis=-1).mean(-1)
+    return error.min(), np.median(error)
 
 
 def main() -> int:
@@ -43,28 +47,22 @@ def main() -> int:
     ds = LeRobotDataset(args.dataset)
     names = list(ds.features["observation.state"]["names"])
     world = PushBarrierWorld(PushBarrierLayout())
-    chosen = np.random.default_rng(0).choice(
-        ds.num_episodes, min(args.episodes, ds.num_episodes), replace=False)
-    rows = []
-    for episode in chosen:
-        frames = ds.episode(int(episode))
-        states, actions = frames["observation.state"], frames["action"]
-        covered = np.array([block_coverage(world, block, s, names) for s in states])
-        usable = np.arange(len(states))
-        usable = usable[(covered >= BANDS[0][0]) & (covered < BANDS[-1][1])
-                        & (usable >= policy.n_obs_steps - 1) & (usable + COMPARED < len(states))]
-        for t in usable[:: args.every]:
-            sampled, expert = samples_against_expert(policy, states, actions, t, SAMPLES, COMPARED)
-            error = np.linalg.norm(sampled - expert[None], axis=-1).mean(-1)
-            rows.append((covered[t], error.min(), np.median(error)))
-    rows = np.array(rows).reshape(-1, 3)
+
+    def near_goal(frames: dict, usable: np.ndarray) -> list[tuple[int, tuple[float, float]]]:
+        covered = np.array([block_coverage(world, block, s, names)
+                            for s in frames["observation.state"]])
+        near = usable[(covered[usable] >= BANDS[0][0]) & (covered[usable] < BANDS[-1][1])]
+        return [(t, next(band for band in BANDS if band[0] <= covered[t] < band[1]))
+                for t in near[:: args.every]]
+
+    rows = action_errors(policy, ds, args.episodes, near_goal, px_error)
     result = {"skill": policy.skill, "dataset": str(args.dataset), "bands": []}
     for low, high in BANDS:
-        band = rows[(rows[:, 0] >= low) & (rows[:, 0] < high)]
+        band = np.array(rows.get((low, high), [])).reshape(-1, 2)
         result["bands"].append({
             "coverage": [low, high], "frames": len(band),
-            "best_of_16_px": float(np.median(band[:, 1])) if len(band) else None,
-            "median_sample_px": float(np.median(band[:, 2])) if len(band) else None,
+            "best_of_16_px": float(np.median(band[:, 0])) if len(band) else None,
+            "median_sample_px": float(np.median(band[:, 1])) if len(band) else None,
         })
     print(json.dumps(result, indent=2))
     if args.json:

@@ -18,11 +18,18 @@ from pathlib import Path
 
 import numpy as np
 from pacts_core.data.lerobot import LeRobotDataset
-from pacts_core.evaluation.skill_eval import samples_against_expert
+from pacts_core.evaluation.skill_eval import action_errors
 from pacts_core.inference import load_policy
 
-SAMPLES = 16
-COMPARED = 8  # actions per chunk compared: the part a chunk executes
+PHASES = ("reaching", "carrying")
+
+
+def cm_and_gripper(sampled: np.ndarray, expert: np.ndarray) -> tuple[float, float, float]:
+    """The hand target's mean cm per step (best and median sample) and the median sample's
+    share of steps whose gripper command is on the expert's side of 0.5."""
+    cm = 100 * np.linalg.norm(sampled[..., :3] - expert[None, :, :3], axis=-1).mean(-1)
+    gripper = ((sampled[..., 4] >= 0.5) == (expert[None, :, 4] >= 0.5)).mean(-1)
+    return cm.min(), np.median(cm), np.median(gripper)
 
 
 def main() -> int:
@@ -41,25 +48,17 @@ def main() -> int:
     key = args.predicate_key
     atoms = list(ds.features[key]["names"])
     grasped, empty = atoms.index(f"(grasped {obj})"), atoms.index("(gripper_empty)")
-    chosen = np.random.default_rng(0).choice(
-        ds.num_episodes, min(args.episodes, ds.num_episodes), replace=False)
-    rows = {"reaching": [], "carrying": []}
-    for episode in chosen:
-        frames = ds.episode(int(episode))
-        states, actions, labels = frames["observation.state"], frames["action"], frames[key]
-        last = len(states) - COMPARED
-        for t in range(policy.n_obs_steps - 1, last, args.every):
-            phase = ("carrying" if labels[t, grasped] >= 0.5
-                     else "reaching" if labels[t, empty] >= 0.5 else None)
-            if phase is None:
-                continue
-            sampled, expert = samples_against_expert(policy, states, actions, t, SAMPLES, COMPARED)
-            cm = 100 * np.linalg.norm(sampled[..., :3] - expert[None, :, :3], axis=-1).mean(-1)
-            gripper = ((sampled[..., 4] >= 0.5) == (expert[None, :, 4] >= 0.5)).mean(-1)
-            rows[phase].append((cm.min(), np.median(cm), np.median(gripper)))
+
+    def phases(frames: dict, usable: np.ndarray) -> list[tuple[int, str]]:
+        labels = frames[key]
+        return [(t, "carrying" if labels[t, grasped] >= 0.5 else "reaching")
+                for t in usable[:: args.every]
+                if labels[t, grasped] >= 0.5 or labels[t, empty] >= 0.5]
+
+    rows = action_errors(policy, ds, args.episodes, phases, cm_and_gripper)
     result = {"skill": policy.skill, "dataset": str(args.dataset), "phases": {}}
-    for phase, values in rows.items():
-        values = np.array(values).reshape(-1, 3)
+    for phase in PHASES:
+        values = np.array(rows.get(phase, [])).reshape(-1, 3)
         result["phases"][phase] = {
             "frames": len(values),
             "best_of_16_cm": float(np.median(values[:, 0])) if len(values) else None,

@@ -33,7 +33,7 @@ def run_demo(out: Path, seed: str) -> subprocess.CompletedProcess:
 @pytest.mark.slow
 def test_composed_goal_is_reached_after_a_perturbation_and_the_graph_shuts_down(tmp_path):
     use_test_domain()
-    # The learned pack skills miss some scenes (a timed-out pack_red, ~1 run in 3 this session):
+    # The learned pack skills miss some scenes (a timed-out pack_red, up to ~1 run in 3):
     # a second seeded scene is tried before the test fails; every assertion is on the last run.
     for seed in ("3", "4"):
         out = tmp_path / f"seed_{seed}"

@@ -166,14 +166,17 @@ def launched_parameters(process) -> dict:
     ("cube_packing.launch.yaml", ["pack_red", "pack_green", "pack_blue", "pack_yellow"],
      {"home_service": "/sim_bridge/home", "step_pause_s": 2.0}),
     ("push_barrier.launch.yaml", ["open_barrier", "align_t", "align_l"],
-     {"domain": "pddl/push_barrier/domain.pddl"}),
+     {"domain": "pddl/push_barrier/domain.pddl", "home_service": ""}),
+    ("robosuite_pick_place.launch.yaml",
+     ["pick_place_milk", "pick_place_bread", "pick_place_cereal", "pick_place_can"],
+     {"skills": "config/robosuite_pick_place_skills.yaml", "debounce": 2}),
 ])
 def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, launch, skills,
                                                                      planner):
     processes = LaunchFile(package_share("pacts_ros") / "launch" / launch, {},
                            param_dir=tmp_path).parse()
     params = {p.label.rsplit("-", 1)[0]: launched_parameters(p) for p in processes}
-    assert list(params) == ["sim_bridge", *skills, "lifecycle_manager", "planner"]
+    assert list(params) == [*skills, "sim_bridge", "lifecycle_manager", "planner"]
     assert params["lifecycle_manager"]["node_names"] == skills  # brought up in this order
     respawned = {p.label.rsplit("-", 1)[0] for p in processes if p.respawn}
     assert respawned == {*skills, "planner"}
@@ -196,7 +199,8 @@ def test_robosuite_skills_file_ranks_the_objects_tallest_first(tmp_path):
         parse_skills('{a: {action: "(pack red)", order: first}}')
 
 
-@pytest.mark.parametrize("launch", ["cube_packing.launch.yaml", "push_barrier.launch.yaml"])
+@pytest.mark.parametrize("launch", ["cube_packing.launch.yaml", "push_barrier.launch.yaml",
+                                    "robosuite_pick_place.launch.yaml"])
 def test_container_launch_holds_the_same_nodes_as_components(tmp_path, launch):
     share = package_share("pacts_ros") / "launch" / launch
     separate = LaunchFile(share, {}, param_dir=tmp_path / "a").parse()

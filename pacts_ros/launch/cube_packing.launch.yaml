@@ -18,14 +18,6 @@ launch:
 - group:
     unless: $(var container)
     children:
-    - node: &sim_bridge
-        pkg: pacts_ros
-        exec: sim_bridge_node
-        name: sim_bridge
-        param:
-        - {name: env, value: cube_packing}
-        - {name: seed, value: $(var seed)}
-        - {name: camera, value: $(var camera)}
     - node: &pack_red
         pkg: pacts_ros
         respawn: "true"  # a node that dies comes back (the planner retries its step)
@@ -62,30 +54,9 @@ launch:
         param:
         - {name: skill, value: pack_yellow}
         - {name: checkpoint, value: $(var models)/pack_yellow}
-    - node: &lifecycle_manager
-        pkg: pacts_ros
-        exec: lifecycle_manager
-        name: lifecycle_manager
-        param:
-        - {name: node_names, value: [pack_red, pack_green, pack_blue, pack_yellow]}
-    - node: &planner
-        pkg: pacts_ros
-        respawn: "true"
-        respawn_delay: 1.0
-        exec: planner_node
-        name: planner
-        param:
-        - {name: domain, value: pddl/cube_packing/domain.pddl}
-        - {name: problem, value: pddl/cube_packing/problem.pddl}
-        - {name: skills, value: config/cube_packing_skills.yaml}
-        - {name: state_source, value: $(var state_source)}
-        - {name: skill_timeout_s, value: $(var skill_timeout_s)}
-        - {name: max_step_failures, value: $(var max_step_failures)}
-        - {name: home_service, value: /sim_bridge/home}
-        - {name: step_pause_s, value: 2.0}
-# The same nodes, with the same names and parameters, as components of two processes: the
-# skills (torch) in one, simulator and planner (MuJoCo, unified-planning) in the other, so the
-# two start on both cores at once.
+# The same skills, with the same names and parameters, as components of one process (torch);
+# simulator and planner (MuJoCo, unified-planning) go into stack.launch.yaml's stack_container,
+# so the two start on both cores at once.
 - node_container:
     if: $(var container)
     pkg: pacts_ros
@@ -98,14 +69,18 @@ launch:
     - {<<: *pack_green, plugin: SkillNode}
     - {<<: *pack_blue, plugin: SkillNode}
     - {<<: *pack_yellow, plugin: SkillNode}
-- node_container:
-    if: $(var container)
-    pkg: pacts_ros
-    exec: component_container
-    name: stack_container
-    respawn: "true"  # a raising component ends its container: all its nodes reload
-    respawn_delay: 1.0
-    composable_node:
-    - {<<: *sim_bridge, plugin: SimBridgeNode}
-    - {<<: *planner, plugin: PlannerNode}
-    - {<<: *lifecycle_manager, plugin: LifecycleManager}
+# The simulator, the lifecycle manager (bringing up node_names, the skills above, in that
+# order) and the planner.
+- include:
+    file: $(dirname)/stack.launch.yaml
+    arg:
+    - {name: env, value: cube_packing}
+    - {name: node_names, value: "[pack_red, pack_green, pack_blue, pack_yellow]"}
+    - {name: seed, value: $(var seed)}
+    - {name: camera, value: $(var camera)}
+    - {name: container, value: $(var container)}
+    - {name: state_source, value: $(var state_source)}
+    - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+    - {name: max_step_failures, value: $(var max_step_failures)}
+    - {name: home_service, value: /sim_bridge/home}
+    - {name: step_pause_s, value: "2.0"}

@@ -14,14 +14,6 @@ launch:
 - group:
     unless: $(var container)
     children:
-    - node: &sim_bridge
-        pkg: pacts_ros
-        exec: sim_bridge_node
-        name: sim_bridge
-        param:
-        - {name: env, value: push_barrier}
-        - {name: seed, value: $(var seed)}
-        - {name: camera, value: $(var camera)}
     - node: &open_barrier
         pkg: pacts_ros
         respawn: "true"  # a node that dies comes back (the planner retries its step)
@@ -49,25 +41,6 @@ launch:
         param:
         - {name: skill, value: align_l}
         - {name: checkpoint, value: $(var models)/align_l}
-    - node: &lifecycle_manager
-        pkg: pacts_ros
-        exec: lifecycle_manager
-        name: lifecycle_manager
-        param:
-        - {name: node_names, value: [open_barrier, align_t, align_l]}
-    - node: &planner
-        pkg: pacts_ros
-        respawn: "true"
-        respawn_delay: 1.0
-        exec: planner_node
-        name: planner
-        param:
-        - {name: domain, value: pddl/push_barrier/domain.pddl}
-        - {name: problem, value: pddl/push_barrier/problem.pddl}
-        - {name: skills, value: config/push_barrier_skills.yaml}
-        - {name: state_source, value: $(var state_source)}
-        - {name: skill_timeout_s, value: $(var skill_timeout_s)}
-        - {name: max_step_failures, value: $(var max_step_failures)}
 - node_container:
     if: $(var container)
     pkg: pacts_ros
@@ -79,14 +52,16 @@ launch:
     - {<<: *open_barrier, plugin: SkillNode}
     - {<<: *align_t, plugin: SkillNode}
     - {<<: *align_l, plugin: SkillNode}
-- node_container:
-    if: $(var container)
-    pkg: pacts_ros
-    exec: component_container
-    name: stack_container
-    respawn: "true"  # a raising component ends its container: all its nodes reload
-    respawn_delay: 1.0
-    composable_node:
-    - {<<: *sim_bridge, plugin: SimBridgeNode}
-    - {<<: *planner, plugin: PlannerNode}
-    - {<<: *lifecycle_manager, plugin: LifecycleManager}
+# The simulator, the lifecycle manager (bringing up node_names, the skills above, in that
+# order) and the planner.
+- include:
+    file: $(dirname)/stack.launch.yaml
+    arg:
+    - {name: env, value: push_barrier}
+    - {name: node_names, value: "[open_barrier, align_t, align_l]"}
+    - {name: seed, value: $(var seed)}
+    - {name: camera, value: $(var camera)}
+    - {name: container, value: $(var container)}
+    - {name: state_source, value: $(var state_source)}
+    - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+    - {name: max_step_failures, value: $(var max_step_failures)}

@@ -19,14 +19,6 @@ launch:
 - group:
     unless: $(var container)
     children:
-    - node: &sim_bridge
-        pkg: pacts_ros
-        exec: sim_bridge_node
-        name: sim_bridge
-        param:
-        - {name: env, value: robosuite_pick_place}
-        - {name: seed, value: $(var seed)}
-        - {name: camera, value: $(var camera)}
     - node: &pick_place_milk
         pkg: pacts_ros
         respawn: "true"  # a node that dies comes back (the planner retries its step)
@@ -63,28 +55,6 @@ launch:
         param:
         - {name: skill, value: pick_place_can}
         - {name: checkpoint, value: $(var models)/pick_place_can}
-    - node: &lifecycle_manager
-        pkg: pacts_ros
-        exec: lifecycle_manager
-        name: lifecycle_manager
-        param:
-        - {name: node_names, value: [pick_place_milk, pick_place_bread, pick_place_cereal, pick_place_can]}
-    - node: &planner
-        pkg: pacts_ros
-        respawn: "true"
-        respawn_delay: 1.0
-        exec: planner_node
-        name: planner
-        param:
-        - {name: domain, value: pddl/robosuite_pick_place/domain.pddl}
-        - {name: problem, value: pddl/robosuite_pick_place/problem.pddl}
-        - {name: skills, value: config/robosuite_pick_place_skills.yaml}
-        - {name: state_source, value: $(var state_source)}
-        - {name: skill_timeout_s, value: $(var skill_timeout_s)}
-        - {name: max_step_failures, value: $(var max_step_failures)}
-        - {name: debounce, value: $(var debounce)}
-        - {name: home_service, value: /sim_bridge/home}
-        - {name: step_pause_s, value: 2.0}
 - node_container:
     if: $(var container)
     pkg: pacts_ros
@@ -97,14 +67,19 @@ launch:
     - {<<: *pick_place_bread, plugin: SkillNode}
     - {<<: *pick_place_cereal, plugin: SkillNode}
     - {<<: *pick_place_can, plugin: SkillNode}
-- node_container:
-    if: $(var container)
-    pkg: pacts_ros
-    exec: component_container
-    name: stack_container
-    respawn: "true"  # a raising component ends its container: all its nodes reload
-    respawn_delay: 1.0
-    composable_node:
-    - {<<: *sim_bridge, plugin: SimBridgeNode}
-    - {<<: *planner, plugin: PlannerNode}
-    - {<<: *lifecycle_manager, plugin: LifecycleManager}
+# The simulator, the lifecycle manager (bringing up node_names, the skills above, in that
+# order) and the planner.
+- include:
+    file: $(dirname)/stack.launch.yaml
+    arg:
+    - {name: env, value: robosuite_pick_place}
+    - {name: node_names, value: "[pick_place_milk, pick_place_bread, pick_place_cereal, pick_place_can]"}
+    - {name: seed, value: $(var seed)}
+    - {name: camera, value: $(var camera)}
+    - {name: container, value: $(var container)}
+    - {name: state_source, value: $(var state_source)}
+    - {name: skill_timeout_s, value: $(var skill_timeout_s)}
+    - {name: max_step_failures, value: $(var max_step_failures)}
+    - {name: debounce, value: $(var debounce)}
+    - {name: home_service, value: /sim_bridge/home}
+    - {name: step_pause_s, value: "2.0"}

@@ -9,8 +9,8 @@ from typing import Any
 
 import yaml
 from rcl_interfaces.msg import Parameter, ParameterType
-from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.parameter import PARAMETER_SEPARATOR_STRING, get_parameter_value
+from rclpy.parameter_client import AsyncParameterClient
 
 from .cli_common import (
     CliError,
@@ -91,16 +91,18 @@ def register(verbs: Any) -> None:
                               "(default %(default)s)")
 
 
-def _snake(camel: str) -> str:
-    return "".join(f"_{c.lower()}" if c.isupper() else c for c in camel).lstrip("_")
+def _client(node: Any, node_name: str, needed: str, wait: float) -> AsyncParameterClient:
+    """A client of the node's parameter services once they are up; `needed` is the service
+    the verb calls first, named when they are not."""
+    client = AsyncParameterClient(node, node_name)
+    if not client.wait_for_services(timeout_sec=wait):
+        raise CliError(f"Node not found: {node_name} (no {node_name}/{needed} service within "
+                       f"{wait:g} s)")
+    return client
 
 
-def _call(node: Any, node_name: str, srv: Any, request: Any, wait: float) -> Any:
-    service = f"{node_name}/{_snake(srv.__name__)}"
-    client = node.create_client(srv, service)
-    if not client.wait_for_service(timeout_sec=wait):
-        raise CliError(f"Node not found: {node_name} (no {service} service within {wait:g} s)")
-    return wait_future(node, client.call_async(request), 10.0, f"{service}")
+def _answer(node: Any, node_name: str, service: str, future: Any) -> Any:
+    return wait_future(node, future, 10.0, f"{node_name}/{service}")
 
 
 def parameter_value(value: Any) -> Any:
@@ -124,12 +126,13 @@ def list_params(args: argparse.Namespace, _extra: list[str]) -> int:
         for full in nodes:
             if f"{full}/list_parameters" not in services:
                 continue
-            request = ListParameters.Request(prefixes=list(args.param_prefixes))
-            names = sorted(_call(node, full, ListParameters, request, 5.0).result.names)
+            client = _client(node, full, "list_parameters", 5.0)
+            names = sorted(_answer(node, full, "list_parameters", client.list_parameters(
+                list(args.param_prefixes))).result.names)
             types = {}
             if args.param_type and names:
-                described = _call(node, full, DescribeParameters,
-                                  DescribeParameters.Request(names=names), 5.0)
+                described = _answer(node, full, "describe_parameters",
+                                    client.describe_parameters(names))
                 types = {d.name: _TYPE_NAMES.get(d.type, str(d.type))
                          for d in described.descriptors}
             if not args.node_name:
@@ -142,8 +145,9 @@ def list_params(args: argparse.Namespace, _extra: list[str]) -> int:
 def get_param(args: argparse.Namespace, _extra: list[str]) -> int:
     full = node_full_name(args.node_name)
     with cli_node("param") as node:
-        response = _call(node, full, GetParameters,
-                         GetParameters.Request(names=[args.parameter_name]), args.timeout)
+        client = _client(node, full, "get_parameters", args.timeout)
+        response = _answer(node, full, "get_parameters",
+                           client.get_parameters([args.parameter_name]))
     if not response.values:
         raise CliError(f"Parameter not set: {args.parameter_name}")
     value = response.values[0]
@@ -161,8 +165,8 @@ def set_param(args: argparse.Namespace, _extra: list[str]) -> int:
     full = node_full_name(args.node_name)
     parameter = Parameter(name=args.parameter_name, value=get_parameter_value(args.value))
     with cli_node("param") as node:
-        response = _call(node, full, SetParameters,
-                         SetParameters.Request(parameters=[parameter]), args.timeout)
+        client = _client(node, full, "set_parameters", args.timeout)
+        response = _answer(node, full, "set_parameters", client.set_parameters([parameter]))
     result = response.results[0]
     if result.successful:
         print("Set parameter successful" + (f": {result.reason}" if result.reason else ""))
@@ -175,8 +179,9 @@ def set_param(args: argparse.Namespace, _extra: list[str]) -> int:
 def describe_params(args: argparse.Namespace, _extra: list[str]) -> int:
     full = node_full_name(args.node_name)
     with cli_node("param") as node:
-        response = _call(node, full, DescribeParameters,
-                         DescribeParameters.Request(names=args.parameter_names), args.timeout)
+        client = _client(node, full, "describe_parameters", args.timeout)
+        response = _answer(node, full, "describe_parameters",
+                           client.describe_parameters(args.parameter_names))
     for descriptor in response.descriptors:
         print(f"Parameter name: {descriptor.name}")
         print(f"  Type: {_TYPE_NAMES.get(descriptor.type, descriptor.type)}")
@@ -209,10 +214,11 @@ def _insert(tree: dict[str, Any], name: str, value: Any) -> None:
 def dump_params(args: argparse.Namespace, _extra: list[str]) -> int:
     full = node_full_name(args.node_name)
     with cli_node("param") as node:
-        names = sorted(_call(node, full, ListParameters, ListParameters.Request(),
-                             args.timeout).result.names)
-        values = _call(node, full, GetParameters, GetParameters.Request(names=names),
-                       args.timeout).values if names else []
+        client = _client(node, full, "list_parameters", args.timeout)
+        names = sorted(_answer(node, full, "list_parameters",
+                               client.list_parameters()).result.names)
+        values = _answer(node, full, "get_parameters",
+                         client.get_parameters(names)).values if names else []
     parameters: dict[str, Any] = {}
     for name, value in zip(names, values, strict=True):
         _insert(parameters, name, parameter_value(value))

@@ -191,7 +191,7 @@ def per_atom_table(groups, key: str) -> list[str]:
 
 
 def target_checks(groups) -> list[dict[str, Any]]:
-    """The issue's targets, per setting: what was asked, the measured value, met or missed."""
+    """The targets set for PACTS, per setting: what was asked, the measured value, met or missed."""
     checks = []
 
     def check(setting, target, value, met):

@@ -42,6 +42,26 @@ def samples_against_expert(policy, states: np.ndarray, actions: np.ndarray, t: i
     return sampled[:, :compared], actions[t: t + compared]
 
 
+def action_errors(policy, dataset, episodes: int, frame_groups, error,
+                  samples: int = 16, compared: int = 8) -> dict:
+    """The action-error proxy over a per-skill dataset, on `episodes` episodes drawn at random
+    (seed 0). `frame_groups(frames, usable)` picks, from an episode's frames that have a full
+    observation history behind and `compared` actions ahead (`usable`, their indices), the
+    frames to compare as (t, group) pairs; `error(sampled, expert)` gives each one's row.
+    Returns {group: [row, ...]} for the groups that got a frame."""
+    chosen = np.random.default_rng(0).choice(
+        dataset.num_episodes, min(episodes, dataset.num_episodes), replace=False)
+    rows = {}
+    for episode in chosen:
+        frames = dataset.episode(int(episode))
+        states, actions = frames["observation.state"], frames["action"]
+        usable = np.arange(policy.n_obs_steps - 1, len(states) - compared)
+        for t, group in frame_groups(frames, usable):
+            sampled, expert = samples_against_expert(policy, states, actions, t, samples, compared)
+            rows.setdefault(group, []).append(error(sampled, expert))
+    return rows
+
+
 def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bool]]:
     """(index into the env's predicate vector, wanted value) for each effect atom."""
     return effect_targets_of(list(env.unwrapped.predicate_names), effects)
