@@ -20,6 +20,7 @@ from pacts_core.inference import SkillPolicy
 from pacts_core.models.configs import (
     CFMConfig,
     DDPMConfig,
+    MlpConfig,
     ObservationConfig,
     PactsConfig,
     TransformerConfig,
@@ -87,7 +88,7 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     args.steps = list(dict.fromkeys(args.steps))  # each step count once
-    deploy = {"unet": UnetConfig(), "transformer": TransformerConfig()}
+    deploy = {"unet": UnetConfig(), "transformer": TransformerConfig(), "mlp": MlpConfig()}
     rows = []
     baseline_policy, baseline_config = skill_policy(
         UnetConfig(down_dims=(256, 512, 1024), diffusion_step_embed_dim=256),

@@ -8,6 +8,7 @@ from pacts_core.training.run import trainer_from_source
 TINY_BACKBONES = {
     "unet": {"kind": "unet", "down_dims": [32, 64]},
     "transformer": {"kind": "transformer", "n_layer": 2, "n_emb": 64},
+    "mlp": {"kind": "mlp", "width": 256, "n_blocks": 2, "diffusion_step_embed_dim": 64},
 }
 
 

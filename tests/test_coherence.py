@@ -39,7 +39,7 @@ def coherence_after_training(tmp_path, approach, backbone, objective):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("objective", ["ddpm", "cfm"])
-@pytest.mark.parametrize("backbone", ["unet", "transformer"])
+@pytest.mark.parametrize("backbone", ["unet", "transformer", "mlp"])
 def test_pacts_pairs_actions_and_beliefs_far_more_often_than_multitask(
     tmp_path, backbone, objective
 ):

@@ -8,6 +8,7 @@ from pacts_core.models.configs import (
     APPROACHES,
     CFMConfig,
     DDPMConfig,
+    MlpConfig,
     ObservationConfig,
     PactsConfig,
     PolicyConfig,
@@ -17,7 +18,8 @@ from pacts_core.models.configs import (
 from pacts_core.models.encoders import ResNet18Encoder
 from pacts_core.models.policies import make_policy
 
-BACKBONES = [UnetConfig(down_dims=(32, 64)), TransformerConfig(n_layer=1, n_emb=32, n_head=2)]
+BACKBONES = [UnetConfig(down_dims=(32, 64)), TransformerConfig(n_layer=1, n_emb=32, n_head=2),
+             MlpConfig(width=32, n_blocks=1, diffusion_step_embed_dim=16)]
 OBJECTIVES = [DDPMConfig(num_inference_steps=4), CFMConfig(num_inference_steps=4)]
 
 

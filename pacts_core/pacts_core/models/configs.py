@@ -73,6 +73,23 @@ class TransformerConfig:
 
 
 @dataclass
+class MlpConfig:
+    """Residual MLP over the flattened trajectory with FiLM conditioning (for low-dim state)."""
+
+    width: int = 512
+    """Width of every residual block."""
+    n_blocks: int = 3
+    """Residual blocks."""
+    diffusion_step_embed_dim: int = 128
+    """Width of the time embedding."""
+    kind: ClassVar[str] = "mlp"
+
+    def __post_init__(self):
+        _positive("MlpConfig", width=self.width, n_blocks=self.n_blocks,
+                  diffusion_step_embed_dim=self.diffusion_step_embed_dim)
+
+
+@dataclass
 class DDPMConfig:
     """Denoising diffusion: noise prediction, squared-cosine schedule, DDIM sampling by default."""
 
@@ -159,7 +176,7 @@ class ObservationConfig:
         )
 
 
-BACKBONES = {c.kind: c for c in (UnetConfig, TransformerConfig)}
+BACKBONES = {c.kind: c for c in (UnetConfig, TransformerConfig, MlpConfig)}
 OBJECTIVES = {c.kind: c for c in (DDPMConfig, CFMConfig)}
 
 
@@ -175,7 +192,7 @@ class PolicyConfig:
     """Ground atoms modelled, in PDDL syntax (filled from the dataset)."""
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     """Observation encoding."""
-    backbone: UnetConfig | TransformerConfig = field(default_factory=UnetConfig)
+    backbone: UnetConfig | TransformerConfig | MlpConfig = field(default_factory=UnetConfig)
     """Generative network."""
     objective: DDPMConfig | CFMConfig = field(default_factory=DDPMConfig)
     """Generative objective and sampler."""

@@ -13,6 +13,7 @@ from pacts_core.models.configs import (
     ActionOnlyConfig,
     CFMConfig,
     DDPMConfig,
+    MlpConfig,
     MultiTaskConfig,
     PactsConfig,
     PolicyConfig,
@@ -22,6 +23,7 @@ from pacts_core.models.configs import (
 )
 from pacts_core.models.encoders import ObservationEncoder
 from pacts_core.models.heads import PredicateHead
+from pacts_core.models.mlp import ConditionalMlp
 from pacts_core.models.objectives import CFMObjective, DDPMObjective
 from pacts_core.models.transformer import TimeTokenTransformer
 from pacts_core.models.unet1d import ConditionalUnet1D
@@ -62,6 +64,15 @@ def build_backbone(config: PolicyConfig, input_dim: int, cond_dim: int) -> nn.Mo
             n_head=b.n_head,
             n_emb=b.n_emb,
             dropout=b.dropout,
+        )
+    if isinstance(b, MlpConfig):
+        return ConditionalMlp(
+            input_dim=input_dim,
+            global_cond_dim=cond_dim,
+            horizon=config.horizon,
+            width=b.width,
+            n_blocks=b.n_blocks,
+            diffusion_step_embed_dim=b.diffusion_step_embed_dim,
         )
     raise TypeError(f"unknown backbone config {type(b).__name__}")
 
