@@ -1,6 +1,11 @@
 """PushBarrier demonstrations written as a LeRobot v3 dataset read back intact: dense
 predicate labels, per-frame skill_index with the skill names, the camera video."""
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -196,3 +201,30 @@ def test_through_starts_record_alignment_demonstrations(tmp_path):
         assert set(skills) == {SKILLS.index(f"align_{block}")}
     with pytest.raises(ValueError, match="start must be one of"):
         record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, start="gap")
+
+
+# The checks of lerobot-doctor that read the format; the others judge the data's quality for
+# training (frozen actions, constant features, episode length), which segments need not meet.
+FORMAT_CHECKS = ("Metadata & Format Compliance", "Temporal Consistency", "Video Integrity",
+                 "Feature Consistency")
+
+
+def doctor(root) -> dict[str, str]:
+    """lerobot-doctor's verdict per check on the dataset at `root` (an independent reader)."""
+    done = subprocess.run([str(Path(sys.executable).with_name("lerobot-doctor")), "check",
+                           str(root), "--json"], capture_output=True, text=True, timeout=300)
+    assert done.stdout, done.stderr
+    report = json.loads(done.stdout)
+    return {check["name"]: check["severity"] for check in report["checks"]}
+
+
+def test_lerobot_doctor_reads_the_recording_and_its_segments_as_valid_v3(dataset, tmp_path):
+    verdicts = doctor(dataset.root)
+    assert {name: verdicts[name] for name in FORMAT_CHECKS} == dict.fromkeys(FORMAT_CHECKS, "PASS")
+    skills_dir = tmp_path / "skills"
+    assert main(["segment", str(dataset.root), "--pddl", "pddl/push_barrier", "--from-oracle",
+                 "observation.predicates", "--output-dir", str(skills_dir)]) == 0
+    for skill in SKILLS:
+        verdicts = doctor(skills_dir / skill)
+        assert {name: verdicts[name] for name in FORMAT_CHECKS} == dict.fromkeys(
+            FORMAT_CHECKS, "PASS"), skill
