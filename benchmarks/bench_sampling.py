@@ -42,7 +42,8 @@ def skill_policy(backbone, objective, compile_mode):
     )
     unit = MinMaxNormalizer(-np.ones(STATE_DIM), np.ones(STATE_DIM))
     action = MinMaxNormalizer(-np.ones(ACTION_DIM), np.ones(ACTION_DIM))
-    policy = SkillPolicy(make_policy(config), unit, action, {"skill": "bench"})
+    names = {"skill": "bench", "state_names": [f"s{i}" for i in range(STATE_DIM)]}
+    policy = SkillPolicy(make_policy(config), unit, action, names)
     if compile_mode:
         policy.compile(compile_mode)
     return policy, config
