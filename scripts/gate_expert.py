@@ -5,19 +5,21 @@ fresh: built anew at every step (a fresh instance, another seed, reset on the cu
   400 steps) and finishes the whole task from the default start (both aligned within 800
   steps); the same with one persistent instance beside it. Starts whose goal another block
   obstructs are skipped and listed.
-spread: 16 copies with other seeds decide from the same state, at the frames of expert rollouts
-  near the goal (the active block's coverage > 0.5 or its centre within 30 px of the goal's);
-  per frame the median distance of the copies' actions to their mean, and their largest
-  pairwise distance.
+spread: 16 copies with other seeds act from the same state, each for 8 steps in its own copy of
+  the scene, at the frames of expert rollouts near the goal (the active block's coverage > 0.5
+  or its centre within 30 px of the goal's); per frame the median over copies of their mean
+  distance to the copies' mean action (over the 8 steps, and for the first action alone).
 regressor: a small deterministic MLP on 2 frames of observation.state predicts the expert's
-  action (as an offset from the agent), trained on the frames of some expert episodes from
-  `through` starts and scored on the near-goal frames of held-out ones.
+  next action (as an offset from the agent; also its next 8 actions, as a chunked policy
+  does), trained on the frames of expert episodes from `through` starts and scored on the
+  near-goal frames of held-out ones.
 
-Each run replaces its expert's entry in the JSON and rewrites the Markdown report from it.
+Each run replaces the entries of the gates it ran for its expert in the JSON, and rewrites the
+Markdown report from it.
 
     .venv/bin/python -P scripts/gate_expert.py --expert feedback
     .venv/bin/python -P scripts/gate_expert.py --expert queued --through-starts 10 \
-        --scenes 5 --spread-episodes 6 --train-episodes 60 --test-episodes 20
+        --scenes 5 --spread-episodes 6 --train-episodes 200
 """
 
 import argparse
@@ -30,10 +32,16 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from sim_bridge.envs.push_barrier import through_start_options
+from sim_bridge.envs.push_barrier import PushBarrierEnv, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.push_barrier import PushBarrierExpert, scene_order
-from sim_bridge.experts.push_barrier_gates import action_spread, near_goal, other_blocks, rollout
+from sim_bridge.experts.push_barrier_gates import (
+    action_spread,
+    chunk_from,
+    near_goal,
+    other_blocks,
+    rollout,
+)
 from sim_bridge.experts.push_barrier_queued import QueuedPushBarrierExpert
 from tqdm import tqdm
 
@@ -42,6 +50,7 @@ import sim_bridge  # noqa: F401  (registers the gymnasium ids)
 EXPERTS = {"feedback": PushBarrierExpert, "queued": QueuedPushBarrierExpert}
 ALIGN_STEPS, TASK_STEPS = 400, 800
 COPIES = 16
+CHUNK = 8  # actions a chunked policy executes per sample (Diffusion Policy's n_action_steps)
 TARGETS = {"fresh": 0.95, "spread": 3.0, "regressor": 5.0}  # success rate; px; px
 OUT = Path("docs/results/push_barrier_expert_gates")
 
@@ -98,30 +107,31 @@ def summary(runs: list[tuple[int, bool, int]]) -> dict:
 
 
 def gate_spread(expert_cls, args) -> dict:
-    env = make_env()
-    to_mean, pairwise = [], []
+    env, scratch = make_env(), PushBarrierEnv()
+    chunk, first = [], []
 
     def question(u, expert, obs):
         if not near_goal(u, expert.skill):  # the skill it named last step: the active block
             return
-        actions = []
-        for k in range(COPIES):
-            copy = expert_cls(seed=len(to_mean) * COPIES + k + 1)
-            copy.reset(env, order=expert.order)
-            actions.append(copy.act(obs))
-        median, largest = action_spread(np.array(actions))
-        to_mean.append(median)
-        pairwise.append(largest)
+        state = u.world.snapshot()
+        chunks = np.array([
+            chunk_from(scratch, state, expert_cls(seed=len(chunk) * COPIES + k + 1),
+                       expert.order, CHUNK) for k in range(COPIES)])
+        chunk.append(action_spread(chunks))
+        first.append(action_spread(chunks[:, :1]))
 
     episodes = list(through_episodes(args.spread_seed, args.spread_episodes))
     for seed, block, options in tqdm(episodes, desc="spread"):
         rollout(env, lambda s: expert_cls(seed=s), seed=seed, max_steps=ALIGN_STEPS,
                 options=options, order=[block, *other_blocks(block)], until_aligned=block,
                 on_step=question)
-    return {"episodes": len(episodes), "frames": len(to_mean), "copies": COPIES,
-            "median_to_mean_px": float(np.median(to_mean)),
-            "mean_to_mean_px": float(np.mean(to_mean)),
-            "median_max_pairwise_px": float(np.median(pairwise))}
+    chunk, first = np.array(chunk), np.array(first)
+    return {"episodes": len(episodes), "frames": len(chunk), "copies": COPIES, "chunk": CHUNK,
+            "median_to_mean_px": float(np.median(chunk[:, 0])),
+            "mean_to_mean_px": float(np.mean(chunk[:, 0])),
+            "median_max_pairwise_px": float(np.median(chunk[:, 1])),
+            "first_action_median_to_mean_px": float(np.median(first[:, 0])),
+            "first_action_mean_to_mean_px": float(np.mean(first[:, 0]))}
 
 
 def gate_regressor(expert_cls, args) -> dict:
@@ -139,29 +149,39 @@ def gate_regressor(expert_cls, args) -> dict:
 
     train = episodes(args.train_seed, args.train_episodes, "regressor data, train")
     test = episodes(args.test_seed, args.test_episodes, "regressor data, held out")
-    x_train, y_train, _ = two_frames(train)
-    x_test, y_test, near = two_frames(test)
-    model = fit_mlp(x_train, y_train, args.regressor_steps)
-    with torch.no_grad():
-        predicted = model(torch.from_numpy(x_test)).numpy()
-    error = np.linalg.norm(predicted - y_test, axis=1)
-    with torch.no_grad():
-        train_error = np.linalg.norm(model(torch.from_numpy(x_train)).numpy() - y_train, axis=1)
-    return {"train_episodes": len(train), "test_episodes": len(test),
-            "train_frames": len(x_train), "test_near_goal_frames": int(near.sum()),
-            "held_out_near_goal_mean_px": float(error[near].mean()),
-            "held_out_near_goal_median_px": float(np.median(error[near])),
-            "held_out_all_mean_px": float(error.mean()),
-            "train_mean_px": float(train_error.mean())}
+    result = {"train_attempts": args.train_episodes, "test_attempts": args.test_episodes,
+              "train_episodes": len(train), "test_episodes": len(test)}
+    for horizon, suffix in ((1, ""), (CHUNK, f"_next_{CHUNK}")):
+        x_train, y_train, _ = two_frames(train, horizon)
+        x_test, y_test, near = two_frames(test, horizon)
+        model = fit_mlp(x_train, y_train, args.regressor_steps)
+        with torch.no_grad():
+            error = step_errors(model(torch.from_numpy(x_test)).numpy(), y_test)
+            train_error = step_errors(model(torch.from_numpy(x_train)).numpy(), y_train)
+        result |= {"train_frames": len(x_train), "test_near_goal_frames": int(near.sum()),
+                   f"held_out_near_goal_mean_px{suffix}": float(error[near].mean()),
+                   f"held_out_near_goal_median_px{suffix}": float(np.median(error[near])),
+                   f"held_out_all_mean_px{suffix}": float(error.mean()),
+                   f"train_mean_px{suffix}": float(train_error.mean())}
+    return result
 
 
-def two_frames(runs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Inputs [state t-1, state t] (the first frame doubled), targets action t - agent t."""
+def step_errors(predicted: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Per frame, the mean over the predicted steps of the distance in px."""
+    diff = (predicted - target).reshape(len(target), -1, 2)
+    return np.linalg.norm(diff, axis=-1).mean(axis=1)
+
+
+def two_frames(runs, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Inputs [state t-1, state t] (the first frame doubled); targets actions t .. t+horizon-1
+    (the last repeated past the end) less agent t, flattened."""
     xs, ys, near = [], [], []
     for run in runs:
         previous = np.vstack([run.states[:1], run.states[:-1]])
         xs.append(np.hstack([previous, run.states]))
-        ys.append(run.actions - run.states[:, :2])
+        later = np.minimum(np.arange(len(run.actions))[:, None] + np.arange(horizon),
+                           len(run.actions) - 1)
+        ys.append((run.actions[later] - run.states[:, None, :2]).reshape(len(later), -1))
         near.append(run.near_goal)
     return (np.vstack(xs).astype(np.float32), np.vstack(ys).astype(np.float32),
             np.concatenate(near))
@@ -206,19 +226,22 @@ GATES = {"fresh": gate_fresh, "spread": gate_spread, "regressor": gate_regressor
 
 
 def write_report(results: dict, out: Path) -> None:
+    commands = dict.fromkeys(g["command"] for entry in results.values() for g in entry.values())
     lines = ["# PushBarrier expert: imitability gates", "",
-             "Produced by (one run per expert, each replacing that expert's entry):", ""]
-    lines += [f"    {entry['command']}" for entry in results.values()]
+             "Produced by (each run replaces the gates it ran for its expert):", ""]
+    lines += [f"    {command}" for command in commands]
     lines += ["", f"Targets: built anew at every step >= {TARGETS['fresh']:.0%} for each of "
               f"align T, align L and the whole task; spread <= {TARGETS['spread']:g} px "
-              f"(median over frames of the median distance to the copies' mean); regressor "
-              f"<= {TARGETS['regressor']:g} px (mean error on held-out near-goal frames).", ""]
+              f"(median over frames of the median over copies of their mean distance to the "
+              f"copies' mean action over {CHUNK} steps); regressor <= "
+              f"{TARGETS['regressor']:g} px (mean error of the next action on held-out "
+              f"near-goal frames). Times are on the shared 2-core CPU machine.", ""]
     for name, entry in results.items():
-        lines += [f"## {name} expert ({EXPERTS[name].__module__}.{EXPERTS[name].__name__})", "",
-                  f"{entry['seconds']:.0f} s on {entry['machine']}.", ""]
+        lines += [f"## {name} expert ({EXPERTS[name].__module__}.{EXPERTS[name].__name__})", ""]
         fresh = entry.get("fresh")
         if fresh:
-            lines += ["| run | built anew at every step | one persistent instance |",
+            lines += [f"Built anew at every step ({fresh['seconds']:.0f} s):", "",
+                      "| run | built anew at every step | one persistent instance |",
                       "|---|---|---|"]
             rows = [(f"align {b.upper()}, `through` starts, {ALIGN_STEPS} steps",
                      fresh["align"]["fresh"][b], fresh["align"]["persistent"][b])
@@ -231,20 +254,34 @@ def write_report(results: dict, out: Path) -> None:
                 f"{s['block']} seed {s['seed']} ({s['why']})" for s in skipped) or "none"), ""]
         spread = entry.get("spread")
         if spread:
-            lines += [f"Spread of {spread['copies']} copies over {spread['frames']} near-goal "
-                      f"frames of {spread['episodes']} episodes: median distance to their mean "
-                      f"{spread['median_to_mean_px']:.2f} px (median over frames; mean "
-                      f"{spread['mean_to_mean_px']:.2f}), largest pairwise distance "
-                      f"{spread['median_max_pairwise_px']:.2f} px (median over frames).", ""]
+            lines += [f"Spread ({spread['seconds']:.0f} s) of {spread['copies']} copies, each "
+                      f"acting {spread['chunk']} steps in its own copy of the scene, over "
+                      f"{spread['frames']} near-goal frames of {spread['episodes']} episodes: "
+                      f"median {spread['median_to_mean_px']:.2f} px (mean "
+                      f"{spread['mean_to_mean_px']:.2f}) from the copies' mean, largest "
+                      f"pairwise {spread['median_max_pairwise_px']:.2f} px (median over "
+                      f"frames); the first action alone: median "
+                      f"{spread['first_action_median_to_mean_px']:.2f} px (mean "
+                      f"{spread['first_action_mean_to_mean_px']:.2f}).", ""]
         reg = entry.get("regressor")
         if reg:
-            lines += [f"Regressor on 2 frames, {reg['train_episodes']} training episodes "
-                      f"({reg['train_frames']} frames), {reg['test_episodes']} held-out "
-                      f"({reg['test_near_goal_frames']} near-goal frames): held-out near-goal "
-                      f"error mean {reg['held_out_near_goal_mean_px']:.2f} px, median "
-                      f"{reg['held_out_near_goal_median_px']:.2f} px; all held-out frames "
-                      f"{reg['held_out_all_mean_px']:.2f} px; training frames "
-                      f"{reg['train_mean_px']:.2f} px (means).", ""]
+            lines += [f"Regressor on 2 frames ({reg['seconds']:.0f} s), "
+                      f"{reg['train_episodes']} training episodes of {reg['train_attempts']} "
+                      f"attempted (the others did not align within {ALIGN_STEPS} steps; "
+                      f"{reg['train_frames']} frames), {reg['test_episodes']} held out of "
+                      f"{reg['test_attempts']} ({reg['test_near_goal_frames']} near-goal "
+                      "frames), errors in px:", "",
+                      "| predicting | held-out near goal, mean | median | all held-out frames "
+                      "| training frames |", "|---|---|---|---|---|"]
+            for label, suffix in (("the next action", ""),
+                                  (f"the next {CHUNK} actions (mean per step)",
+                                   f"_next_{CHUNK}")):
+                lines.append(
+                    f"| {label} | {reg['held_out_near_goal_mean_px' + suffix]:.2f} | "
+                    f"{reg['held_out_near_goal_median_px' + suffix]:.2f} | "
+                    f"{reg['held_out_all_mean_px' + suffix]:.2f} | "
+                    f"{reg['train_mean_px' + suffix]:.2f} |")
+            lines.append("")
     out.with_suffix(".md").write_text("\n".join(lines))
 
 
@@ -277,13 +314,12 @@ def main() -> int:
     torch.set_num_threads(1)
     path = args.out.with_suffix(".json")
     results = json.loads(path.read_text()) if path.exists() else {}
-    start = time.perf_counter()
-    entry = {"command": shlex.join([".venv/bin/python", "-P", *sys.argv]),
-             "machine": "the shared 2-core CPU machine"}
+    command = shlex.join([".venv/bin/python", "-P", *sys.argv])
+    entry = results.setdefault(args.expert, {})
     for gate in args.gates:
+        start = time.perf_counter()
         entry[gate] = GATES[gate](EXPERTS[args.expert], args)
-    entry["seconds"] = time.perf_counter() - start
-    results[args.expert] = entry
+        entry[gate] |= {"command": command, "seconds": time.perf_counter() - start}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=2) + "\n")
     write_report(results, args.out)

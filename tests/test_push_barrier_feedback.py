@@ -5,10 +5,10 @@ nothing else, and its task rules follow the scene (button, pending blocks)."""
 import gymnasium as gym
 import numpy as np
 import pytest
-from sim_bridge.envs.push_barrier import through_start_options
+from sim_bridge.envs.push_barrier import PushBarrierEnv, through_start_options
 from sim_bridge.experts.push_barrier import PushBarrierExpert, PushBarrierExpertConfig
 from sim_bridge.experts.push_barrier_feedback import PushAlignerConfig, PushProfile
-from sim_bridge.experts.push_barrier_gates import other_blocks, rollout
+from sim_bridge.experts.push_barrier_gates import action_spread, chunk_from, other_blocks, rollout
 from sim_bridge.experts.push_barrier_queued import QueuedPushBarrierExpert
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -53,6 +53,28 @@ def test_copies_with_other_seeds_act_alike_from_one_state(env):
         copy.reset(env, order=["t", "l"])
         queued.append(np.array([copy.act(None) for _ in range(30)]))  # past its first plan
     assert not np.array_equal(queued[0], queued[1])
+
+
+def test_copies_acting_a_chunk_in_their_own_scene_agree_and_leave_the_scene_alone(env):
+    rollout(env, lambda s: PushBarrierExpert(seed=s), seed=20_003, max_steps=30,
+            options=through_start_options("l", 20_003), order=["l", "t"], until_aligned="l")
+    u, scratch = env.unwrapped, PushBarrierEnv()
+    state = u.world.snapshot()
+    chunks = np.array([chunk_from(scratch, state, PushBarrierExpert(seed=k), ["l", "t"], 8)
+                       for k in (1, 2)])
+    assert u.world.snapshot() == state  # the scene the copies started from is untouched
+    assert action_spread(chunks) == (0.0, 0.0)
+    assert np.linalg.norm(np.diff(chunks[0], axis=0), axis=1).max() > 1.0  # it moved
+    queued = np.array([chunk_from(scratch, state, QueuedPushBarrierExpert(seed=k),
+                                  ["l", "t"], 8) for k in (1, 2)])
+    assert action_spread(queued)[1] > 0.0  # the queued expert's copies part
+
+
+def test_action_spread_is_the_median_copys_mean_distance_to_the_mean():
+    chunks = np.zeros((3, 2, 2))
+    chunks[1, :, 0] = 3.0  # copies at x = 0, 3, 6: mean 3, distances 3, 0, 3
+    chunks[2, :, 0] = 6.0
+    assert action_spread(chunks) == (3.0, 6.0)
 
 
 def test_the_action_depends_on_the_world_state_alone(env):

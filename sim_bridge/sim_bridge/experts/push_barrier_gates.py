@@ -3,7 +3,8 @@
 A policy sees the state, so the teacher's action must be a function of the state: built anew at
 every step (a fresh instance reset on the current scene) the expert must still do its task, and
 copies of it with other seeds, deciding from one state, must agree. `rollout` runs an expert
-either way; `near_goal` picks the frames where imitation needs precision.
+either way; `chunk_from` runs a copy for a few steps in its own copy of the scene; `near_goal`
+picks the frames where imitation needs precision.
 """
 
 from collections.abc import Callable
@@ -11,7 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim_bridge.envs.push_barrier import PushBarrierEnv
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
+from sim_bridge.envs.push_barrier_world import PushBarrierWorld
 
 NEAR_GOAL_COVERAGE = 0.5  # a frame is near the goal above this coverage of the active block,
 NEAR_GOAL_DISTANCE = 30.0  # or with the block's centre this close to its goal's (px)
@@ -82,11 +85,28 @@ def rollout(
                    actions=np.array(actions), near_goal=np.array(close))
 
 
-def action_spread(actions: np.ndarray) -> tuple[float, float]:
-    """(median distance of each action to their mean, largest pairwise distance) in px."""
-    actions = np.asarray(actions, float)
-    to_mean = np.linalg.norm(actions - actions.mean(axis=0), axis=1)
-    pairwise = np.linalg.norm(actions[:, None] - actions[None], axis=-1)
+def chunk_from(scratch: PushBarrierEnv, state, expert, order, steps: int) -> np.ndarray:
+    """[steps, 2]: the actions `expert` takes from world state `state` in `scratch`, an env
+    given a new world (no contact caches) restored to that state, so the scene it was taken
+    from is left as it was and every copy starts alike."""
+    scratch.world = PushBarrierWorld(scratch.layout)
+    scratch.world.restore(state)
+    expert.reset(scratch, order=order)
+    obs, _ = scratch.observe()
+    actions = []
+    for _ in range(steps):
+        actions.append(np.asarray(expert.act(obs), float))
+        obs, *_ = scratch.step(actions[-1])
+    return np.array(actions)
+
+
+def action_spread(chunks: np.ndarray) -> tuple[float, float]:
+    """For the chunks [copies, steps, 2] of copies acting from one state: (median over copies
+    of the mean over steps of the distance to the copies' mean, the largest mean distance
+    between two copies), in px."""
+    chunks = np.asarray(chunks, float)
+    to_mean = np.linalg.norm(chunks - chunks.mean(axis=0), axis=-1).mean(axis=1)
+    pairwise = np.linalg.norm(chunks[:, None] - chunks[None], axis=-1).mean(axis=-1)
     return float(np.median(to_mean)), float(pairwise.max())
 
 
