@@ -75,12 +75,12 @@ class PushProfile:
             raise ValueError(f"lead, reach and travel_lead must be positive, got {self}")
 
 
-def _rotation(angle: float) -> np.ndarray:
+def rotation(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s], [s, c]])
 
 
-def _edges(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def outward_edges(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Edge start points, edge vectors and unit outward normals of a simple polygon."""
     vectors = np.roll(outline, -1, axis=0) - outline
     normals = np.stack([vectors[:, 1], -vectors[:, 0]], axis=1)
@@ -108,7 +108,7 @@ def _contact_table(block: str, radius: float, cfg: "PushAlignerConfig"):
     (not deep in a notch). The same for every pose, so computed once per block and config."""
     outline = make_block_shapes()[block].outline
     points, normals = [], []
-    for start, vector, normal in zip(*_edges(outline), strict=True):
+    for start, vector, normal in zip(*outward_edges(outline), strict=True):
         length = float(np.linalg.norm(vector))
         usable = length - 2 * cfg.corner_margin
         if usable > 0:
@@ -137,7 +137,7 @@ class PushAligner:
         self.outlines = {b: world.shapes[b].outline for b in BLOCK_NAMES}
         self.inverse_mass = {b: 1.0 / world.blocks[b].mass for b in BLOCK_NAMES}
         self.inverse_moment = {b: 1.0 / world.blocks[b].moment for b in BLOCK_NAMES}
-        self.edges = {b: _edges(o) for b, o in self.outlines.items()}
+        self.edges = {b: outward_edges(o) for b, o in self.outlines.items()}
         self.contacts = {b: _contact_table(b, lay.agent_radius, self.config) for b in BLOCK_NAMES}
         inner = lay.wall_inset + 2.0  # the border segments are 2 px thick
         walls = shapely.box(-lay.size, -lay.size, 2 * lay.size, 2 * lay.size).difference(
@@ -159,7 +159,7 @@ class PushAligner:
         agent = world.agent_position
         current = world.block_pose(block)
         error = self._error(current, pose)
-        rot = _rotation(current[2])
+        rot = rotation(current[2])
         local_points, local_normals, exits = self.contacts[block]
         engaged_points, engaged_normals = self._engaged_contacts(block, current, rot, agent)
         engaged = len(engaged_points)  # the first rows: the contacts the agent is at

@@ -14,6 +14,7 @@ import shapely
 
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES, PushBarrierLayout
 from sim_bridge.envs.push_barrier_world import PushBarrierWorld, WorldState
+from sim_bridge.experts.push_barrier_feedback import outward_edges, rotation
 from sim_bridge.experts.push_barrier_paths import (
     exit_distance,
     ramped_targets_along,
@@ -93,23 +94,6 @@ class _Candidate:
     score: float
 
 
-def _rotation(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s], [s, c]])
-
-
-def _outward_edges(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Edge start points, edge vectors and unit outward normals of a simple polygon."""
-    starts = outline
-    vectors = np.roll(outline, -1, axis=0) - outline
-    normals = np.stack([vectors[:, 1], -vectors[:, 0]], axis=1)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    x, y = outline[:, 0], outline[:, 1]
-    if (x * np.roll(y, -1) - np.roll(x, -1) * y).sum() < 0:  # clockwise: flip to point outward
-        normals = -normals
-    return starts, vectors, normals
-
-
 class PushPlanner:
     def __init__(self, layout: PushBarrierLayout, config: PushPlannerConfig, seed: int):
         self.layout = layout
@@ -124,7 +108,7 @@ class PushPlanner:
         )
         self._goal_vertices: dict[tuple, np.ndarray] = {}
         self.edges = {
-            name: _outward_edges(shape.outline) for name, shape in self.sim.shapes.items()
+            name: outward_edges(shape.outline) for name, shape in self.sim.shapes.items()
         }
 
     # ---- scoring -------------------------------------------------------------------------
@@ -189,7 +173,7 @@ class PushPlanner:
             if hull.contains(shapely.Point(points[0])):
                 pose = world.block_pose(b)
                 if b == last_block and escape_local is not None:
-                    away = _rotation(pose[2]) @ escape_local
+                    away = rotation(pose[2]) @ escape_local
                 else:
                     away = points[0] - pose[:2]
                 away = away / max(np.linalg.norm(away), 1e-9)
@@ -254,7 +238,7 @@ class PushPlanner:
         cfg, lay, scout = self.config, self.layout, self.scout
         starts, vectors, normals = self.edges[name]
         weights = np.linalg.norm(vectors, axis=1)
-        rot = _rotation(pose[2])
+        rot = rotation(pose[2])
         block_poly = world.block_polygon(name)
         others = [world.block_polygon(b) for b in BLOCK_NAMES if b != name]
         reach = lay.agent_radius + cfg.standoff
@@ -273,7 +257,7 @@ class PushPlanner:
                 point.distance(o) < lay.agent_radius + 1.0 for o in others
             ):
                 continue  # the agent would not fit there (a notch, or the other block)
-            direction = _rotation(rng.uniform(-cfg.max_turn, cfg.max_turn)) @ -normal
+            direction = rotation(rng.uniform(-cfg.max_turn, cfg.max_turn)) @ -normal
             reach_out = cfg.standoff + rng.uniform(0.5, 1.0) * longest
             push = targets_along([first, first + direction * reach_out], speed)
             travel = np.linalg.norm(first - np.asarray(start)) / cfg.travel_speed
