@@ -13,6 +13,10 @@ regressor: a small deterministic MLP on 2 frames of observation.state predicts t
   next action (as an offset from the agent; also its next 8 actions, as a chunked policy
   does), trained on the frames of expert episodes from `through` starts and scored on the
   near-goal frames of held-out ones.
+closed_loop: per block, that regressor (next action, on 1 frame and on 2) is run in closed loop
+  from held-out `through` starts, deciding every step, as a learned skill would be; reported:
+  aligned, best coverage, and the episodes that end stalled (the agent moved < 1 px in its last
+  STALL_STEPS steps: the regressor sits where it averages two of the expert's choices to 0).
 
 Each run replaces the entries of the gates it ran for its expert in the JSON, and rewrites the
 Markdown report from it.
@@ -36,6 +40,7 @@ from sim_bridge.envs.push_barrier import PushBarrierEnv, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.push_barrier import PushBarrierExpert, scene_order
 from sim_bridge.experts.push_barrier_gates import (
+    HOLD_STEPS,
     action_spread,
     chunk_from,
     near_goal,
@@ -52,6 +57,7 @@ ALIGN_STEPS, TASK_STEPS = 400, 800
 COPIES = 16
 CHUNK = 8  # actions a chunked policy executes per sample (Diffusion Policy's n_action_steps)
 TARGETS = {"fresh": 0.95, "spread": 3.0, "regressor": 5.0}  # success rate; px; px
+STALL_STEPS = 50
 OUT = Path("docs/results/push_barrier_expert_gates")
 
 
@@ -166,6 +172,54 @@ def gate_regressor(expert_cls, args) -> dict:
     return result
 
 
+def gate_closed_loop(expert_cls, args) -> dict:
+    env = make_env()
+    result = {}
+    for block in BLOCK_NAMES:
+        order = [block, *other_blocks(block)]
+        train = []
+        for k in tqdm(range(args.train_episodes // 2), desc=f"closed loop {block}, data"):
+            seed = args.train_seed + k
+            run = rollout(env, lambda s: expert_cls(seed=s), seed=seed, max_steps=ALIGN_STEPS,
+                          options=through_start_options(block, seed), order=order,
+                          until_aligned=block)
+            if run.success:
+                train.append(run)
+        x, y, _ = two_frames(train, 1)
+        for frames in (1, 2):
+            inputs = x if frames == 2 else np.ascontiguousarray(x[:, x.shape[1] // 2:])
+            model = fit_mlp(inputs, y, args.regressor_steps)
+            runs = [closed_loop(env, model, block, seed, frames) for seed in
+                    range(args.test_seed, args.test_seed + args.closed_loop_starts)]
+            result[f"{block}_{frames}_frames"] = {
+                "train_episodes": len(train), "starts": len(runs),
+                "aligned": sum(r["aligned"] for r in runs),
+                "stalled": sum(r["stalled"] for r in runs),
+                "best_coverage_median": float(np.median([r["best"] for r in runs])),
+                "best_coverage_mean": float(np.mean([r["best"] for r in runs]))}
+    return result
+
+
+def closed_loop(env, model, block: str, seed: int, frames: int) -> dict:
+    """The regressor deciding every step from a `through` start, at most ALIGN_STEPS steps."""
+    obs, _ = env.reset(seed=seed, options=through_start_options(block, seed))
+    u, previous, held, best, agent = env.unwrapped, obs, 0, 0.0, []
+    for _ in range(ALIGN_STEPS):
+        x = np.hstack([previous, obs]) if frames == 2 else obs
+        with torch.no_grad():
+            offset = model(torch.from_numpy(x[None].astype(np.float32))).numpy()[0]
+        previous = obs
+        obs, *_ = env.step((obs[:2] + offset).astype(np.float32))
+        agent.append(obs[:2])
+        coverage = u.world.coverage(block)
+        best, held = max(best, coverage), held + 1 if coverage >= u.layout.success_coverage else 0
+        if held >= HOLD_STEPS:
+            break
+    recent = np.array(agent[-STALL_STEPS:])
+    stalled = held < HOLD_STEPS and np.linalg.norm(recent - recent[-1], axis=1).max() < 1.0
+    return {"aligned": held >= HOLD_STEPS, "best": best, "stalled": bool(stalled)}
+
+
 def step_errors(predicted: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Per frame, the mean over the predicted steps of the distance in px."""
     diff = (predicted - target).reshape(len(target), -1, 2)
@@ -222,7 +276,8 @@ def fit_mlp(x: np.ndarray, y: np.ndarray, steps: int, width: int = 256) -> Regre
     return model.eval()
 
 
-GATES = {"fresh": gate_fresh, "spread": gate_spread, "regressor": gate_regressor}
+GATES = {"fresh": gate_fresh, "spread": gate_spread, "regressor": gate_regressor,
+         "closed_loop": gate_closed_loop}
 
 
 def write_report(results: dict, out: Path) -> None:
@@ -282,6 +337,22 @@ def write_report(results: dict, out: Path) -> None:
                     f"{reg['held_out_all_mean_px' + suffix]:.2f} | "
                     f"{reg['train_mean_px' + suffix]:.2f} |")
             lines.append("")
+        loop = entry.get("closed_loop")
+        if loop:
+            lines += [f"The next-action regressor in closed loop ({loop['seconds']:.0f} s; not a "
+                      "target of the issue, a check of what the gates above predict), from "
+                      f"held-out `through` starts, deciding every step, {ALIGN_STEPS} steps:", "",
+                      "| block, input | trained on | aligned | stalled | best coverage, median "
+                      "| mean |", "|---|---|---|---|---|---|"]
+            for key, row in loop.items():
+                if not isinstance(row, dict):
+                    continue
+                block, frames = key.split("_")[:2]
+                lines.append(f"| {block.upper()}, {frames} frame(s) | {row['train_episodes']} "
+                             f"episodes | {row['aligned']}/{row['starts']} | {row['stalled']} | "
+                             f"{row['best_coverage_median']:.2f} | "
+                             f"{row['best_coverage_mean']:.2f} |")
+            lines.append("")
     out.with_suffix(".md").write_text("\n".join(lines))
 
 
@@ -309,6 +380,7 @@ def main() -> int:
     parser.add_argument("--test-seed", type=int, default=23_000)
     parser.add_argument("--test-episodes", type=int, default=40)
     parser.add_argument("--regressor-steps", type=int, default=40_000)
+    parser.add_argument("--closed-loop-starts", type=int, default=20, help="per block")
     parser.add_argument("--out", type=Path, default=OUT, help="report path without suffix")
     args = parser.parse_args()
     torch.set_num_threads(1)

@@ -48,6 +48,8 @@ class ButtonPresser:
             self.env.step(a)
         if self.beliefs == "silent":
             return actions, np.zeros_like(truth)
+        if self.beliefs == "none":  # as an action-only skill samples
+            return actions, None
         if self.beliefs == "late":  # every belief one step behind the truth
             return actions, np.vstack([truth[:1], truth[:-1]])
         return actions, truth
@@ -99,6 +101,13 @@ def test_a_skill_with_true_beliefs_succeeds_and_scores_perfectly():
     result = evaluate(ButtonPresser())
     assert result["success_rate"] == 1.0 and result["episodes"] == 3
     assert result["belief_macro_f1"] == 1.0 and result["belief_macro_f1_pooled"] == 1.0
+
+
+def test_an_action_only_skill_is_scored_on_success_alone():
+    result = evaluate(ButtonPresser(beliefs="none"))
+    assert result["success_rate"] == 1.0 and "belief_macro_f1" not in result
+    with pytest.raises(ValueError, match="needs a skill with beliefs"):
+        evaluate(ButtonPresser(beliefs="none"), stop_on_beliefs=True)
 
 
 def test_late_and_silent_beliefs_lose_f1_and_a_still_skill_never_succeeds():

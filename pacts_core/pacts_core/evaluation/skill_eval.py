@@ -141,7 +141,8 @@ def run_skill_from(
             history.append(obs)
             steps += 1
             # Row k of the chunk is the belief about the state after executing action k.
-            beliefs.append(chunk_beliefs[k])
+            if chunk_beliefs is not None:  # an action-only skill has none
+                beliefs.append(chunk_beliefs[k])
             oracle.append(info["predicates"])
             for block, value in info.get("coverage", {}).items():
                 best[block] = max(best.get(block, 0.0), float(value))
@@ -150,6 +151,8 @@ def run_skill_from(
                 if "perturbed_at" in landed:
                     obs, info = env.unwrapped.observe()
                     history[-1] = obs
+            if stop_on_beliefs and chunk_beliefs is None:
+                raise ValueError(f"{policy.skill}: stopping on beliefs needs a skill with beliefs")
             seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
             held = held + 1 if effects_hold(seen, targets) else 0
             if held >= hold:
@@ -208,6 +211,24 @@ def evaluate_skill(
         options = options_for_seed(seed) if options_for_seed is not None else None
         episodes.append(run_skill_episode(env, policy, effects, seed, options, **episode_kwargs))
     env.close()
+    result = {
+        "skill": policy.skill,
+        "episodes": len(episodes),
+        "success_rate": float(np.mean([e.success for e in episodes])),
+        "mean_steps_success": float(np.mean([e.steps for e in episodes if e.success] or [np.nan])),
+    }
+    if all(e.beliefs.size for e in episodes):
+        result |= belief_summary(episodes, names, effects)
+    if all(e.best_coverage for e in episodes):
+        result["best_coverage"] = best_coverage_summary(episodes)
+    perturb = episode_kwargs.get("perturb")
+    if perturb is not None:
+        result.update(perturbation_summary(episodes, perturb[1]))
+    return result
+
+
+def belief_summary(episodes: list[SkillEpisode], names: list[str], effects: dict) -> dict:
+    """How well the beliefs tracked the oracle, and how late they showed the effects."""
     # Per episode, then mean +- SE: the convention of the rollout harness (results.py). The
     # pooled score is kept beside it: there one false alarm about an atom that never holds
     # in any episode sets that atom's F1, and 1/J of the macro, to 0.
@@ -216,10 +237,6 @@ def evaluate_skill(
     pooled = predicate_scores(np.concatenate([e.beliefs for e in episodes]),
                               np.concatenate([e.oracle for e in episodes]).astype(bool))
     result = {
-        "skill": policy.skill,
-        "episodes": len(episodes),
-        "success_rate": float(np.mean([e.success for e in episodes])),
-        "mean_steps_success": float(np.mean([e.steps for e in episodes if e.success] or [np.nan])),
         "belief_macro_f1": f1_mean,
         "belief_macro_f1_se": f1_se,
         "belief_macro_f1_pooled": pooled.f1,
@@ -231,11 +248,6 @@ def evaluate_skill(
     seen = [lag for lag in lags if lag is not None]
     result["effect_lag_steps"] = lags
     result["effect_lag_steps_median"] = float(np.median(seen)) if seen else None
-    if all(e.best_coverage for e in episodes):
-        result["best_coverage"] = best_coverage_summary(episodes)
-    perturb = episode_kwargs.get("perturb")
-    if perturb is not None:
-        result.update(perturbation_summary(episodes, perturb[1]))
     return result
 
 
@@ -272,6 +284,8 @@ def perturbation_followable(episode: SkillEpisode) -> bool:
     """The perturbation landed, flipped atoms, and the beliefs held their old values just
     before it: only then can following it be told from having believed it all along."""
     if episode.perturbed_at is None or not episode.perturbed_atoms or episode.perturbed_at < 1:
+        return False
+    if not episode.beliefs.size:  # an action-only skill believes nothing
         return False
     return bool(_agreement(episode)[episode.perturbed_at - 1])
 

@@ -1,0 +1,69 @@
+"""The imitation checks in scripts/: gate_expert.py's closed-loop run of a regressor (it counts a
+policy that stops as stalled) and eval_chunk_error.py's per-step distance to a demonstration."""
+
+import importlib.util
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from pacts_core.data.lerobot import LeRobotDataset
+from pacts_core.inference import load_policy
+from sim_bridge.experts.push_barrier import record_push_barrier
+
+import sim_bridge  # noqa: F401  (registers the gymnasium ids)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def script(name: str):
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class Offset(torch.nn.Module):
+    """Stands in for a fitted regressor: the same offset from the agent at every state."""
+
+    def __init__(self, offset):
+        super().__init__()
+        self.offset = torch.tensor(offset, dtype=torch.float32)
+
+    def forward(self, x):
+        return self.offset.expand(len(x), 2)
+
+
+class Shuttle(torch.nn.Module):
+    """Stands in for a regressor that never settles: to and fro about agent x = 250 px."""
+
+    def forward(self, x):
+        agent_x = x[:, -11]  # the latest frame's first entry (11 entries per frame)
+        return torch.stack([torch.where(agent_x < 250.0, 20.0, -20.0), 0.0 * agent_x], dim=1)
+
+
+def test_a_regressor_that_holds_still_is_counted_as_stalled():
+    gates = script("gate_expert")
+    env = gym.make("PACTS/PushBarrier-v0", max_episode_steps=1000)
+    still = gates.closed_loop(env, Offset([0.0, 0.0]), "t", seed=23_000, frames=1)
+    assert still == {"aligned": False, "best": still["best"], "stalled": True}
+    moving = gates.closed_loop(env, Shuttle(), "t", seed=23_000, frames=2)
+    assert not moving["aligned"] and not moving["stalled"]
+
+
+@pytest.fixture(scope="module")
+def demos(tmp_path_factory):
+    root = tmp_path_factory.mktemp("chunk") / "demos"
+    return LeRobotDataset(record_push_barrier(root, episodes=2, seed=50_000, camera=False,
+                                              start="through"))
+
+
+def test_chunk_errors_compare_each_sampled_step_with_the_demonstrated_one(demos):
+    chunk = script("eval_chunk_error")
+    policy = load_policy(REPO / "models" / "push_barrier" / "align_t")
+    errors = chunk.chunk_errors(policy, demos, every=25)
+    frames = sum(len(range(0, len(demos.episode(i)["action"]) - chunk.STEPS, 25))
+                 for i in range(demos.num_episodes))
+    assert errors.shape == (frames, chunk.STEPS) and np.isfinite(errors).all()
+    assert errors.min() >= 0 and errors.max() < 600  # px inside the 512 px scene
