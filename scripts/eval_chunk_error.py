@@ -1,7 +1,8 @@
 """How far a skill's sampled chunk lies from the demonstrator's, step by step, on held-out demos.
 
-At every `--every`-th frame of each episode of a per-skill dataset, the skill samples one chunk
-from the frame's observation history (the first frame doubled, as in training); per chunk step
+At every `--every`-th frame of each episode of a per-skill dataset that has a full observation
+history behind it, the skill samples one chunk from that history (the action-error proxy's
+protocol, `pacts_core.evaluation.skill_eval.action_errors`); per chunk step
 k the distance to the demonstrated action k steps later is taken. Reported: the median over
 frames at the first and the 8th step, and the mean over the first 8 steps (px for PushBarrier).
 Run it on demonstrations the skill was not trained on.
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 from pacts_core.data.lerobot import LeRobotDataset
+from pacts_core.evaluation.skill_eval import action_errors
 from pacts_core.inference import load_policy
 
 STEPS = 8  # the prefix a chunked policy executes (Diffusion Policy's n_action_steps)
@@ -22,15 +24,12 @@ STEPS = 8  # the prefix a chunked policy executes (Diffusion Policy's n_action_s
 
 def chunk_errors(policy, dataset: LeRobotDataset, every: int) -> np.ndarray:
     """[frames, STEPS]: the distance of each sampled action to the demonstrated one."""
-    errors = []
-    for episode_index in range(dataset.num_episodes):
-        episode = dataset.episode(episode_index)
-        states, actions = episode["observation.state"], episode["action"]
-        for t in range(0, len(states) - STEPS, every):
-            history = [states[max(t - k, 0)] for k in reversed(range(policy.n_obs_steps))]
-            sampled, _ = policy.sample(np.stack(history), seed=t)
-            errors.append(np.linalg.norm(sampled[:STEPS] - actions[t:t + STEPS], axis=-1))
-    return np.array(errors).reshape(-1, STEPS)
+    rows = action_errors(
+        policy, dataset, dataset.num_episodes,
+        frame_groups=lambda frames, usable: [(t, "all") for t in usable[::every]],
+        error=lambda sampled, expert: np.linalg.norm(sampled[0] - expert, axis=-1),
+        samples=1, compared=STEPS)
+    return np.array(rows.get("all", [])).reshape(-1, STEPS)
 
 
 def main() -> int:

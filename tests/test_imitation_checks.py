@@ -63,7 +63,7 @@ def test_chunk_errors_compare_each_sampled_step_with_the_demonstrated_one(demos)
     chunk = script("eval_chunk_error")
     policy = load_policy(REPO / "models" / "push_barrier" / "align_t")
     errors = chunk.chunk_errors(policy, demos, every=25)
-    frames = sum(len(range(0, len(demos.episode(i)["action"]) - chunk.STEPS, 25))
-                 for i in range(demos.num_episodes))
+    frames = sum(len(range(policy.n_obs_steps - 1, len(demos.episode(i)["action"]) - chunk.STEPS,
+                           25)) for i in range(demos.num_episodes))
     assert errors.shape == (frames, chunk.STEPS) and np.isfinite(errors).all()
     assert errors.min() >= 0 and errors.max() < 600  # px inside the 512 px scene

@@ -136,6 +136,8 @@ def run_skill_from(
     best: dict[str, float] = {}
     while steps < max_steps:
         actions, chunk_beliefs = policy.sample(np.stack(history), seed=seed * 100_003 + steps)
+        if stop_on_beliefs and chunk_beliefs is None:
+            raise ValueError(f"{policy.skill}: stopping on beliefs needs a skill with beliefs")
         for k in range(min(execute_steps, len(actions))):
             obs, _, _, _, info = env.step(actions[k])
             history.append(obs)
@@ -151,8 +153,6 @@ def run_skill_from(
                 if "perturbed_at" in landed:
                     obs, info = env.unwrapped.observe()
                     history[-1] = obs
-            if stop_on_beliefs and chunk_beliefs is None:
-                raise ValueError(f"{policy.skill}: stopping on beliefs needs a skill with beliefs")
             seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
             held = held + 1 if effects_hold(seen, targets) else 0
             if held >= hold:
