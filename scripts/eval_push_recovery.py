@@ -3,13 +3,13 @@ closes in front of the T.
 
     .venv/bin/python -P scripts/eval_push_recovery.py models/push_barrier --json out.json
 
-From each seeded align_t start (as scripts/eval_skills.py makes them), align_t runs and the
-barrier is closed after --close-at steps. Whenever align_t's beliefs hold `(barrier_open)`
-false for 2 steps (the planner's debounce), open_barrier runs until its beliefs hold it true
-for 2 steps, then align_t again, as the planner would replan (at most --max-recoveries
-times), all within --max-steps. Reported per start: when the closing was seen, whether the
-barrier was really open each time open_barrier stopped, whether the T got through and
-whether it was aligned.
+From each seeded push_through_t start (as scripts/eval_skills.py makes them), push_through_t
+runs and the barrier is closed after --close-at steps. Whenever push_through_t's beliefs hold
+`(barrier_open)` false for 2 steps (the planner's debounce), open_barrier runs until its
+beliefs hold it true for 2 steps, then push_through_t again, as the planner would replan (at
+most --max-recoveries times), all within --max-steps. Reported per start: when the closing
+was seen, whether the barrier was really open each time open_barrier stopped, and whether the
+T got through.
 """
 
 import argparse
@@ -20,7 +20,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 from pacts_core.inference import load_policy
-from sim_bridge.envs.push_barrier import align_start_options
+from sim_bridge.envs.push_barrier import transit_start_options
 from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -31,16 +31,14 @@ DEBOUNCE = 2  # readings, as the planner's ExecutorConfig.debounce
 def recovery_chain(env, policies, seed: int, close_at: int, max_steps: int,
                    max_recoveries: int = 3, execute_steps: int = 8) -> dict:
     names = list(env.unwrapped.predicate_names)
-    barrier, through, aligned = (names.index(a) for a in
-                                 ("(barrier_open)", "(through t)", "(aligned t)"))
-    obs, info = env.reset(seed=seed, options=align_start_options("t", seed))
+    barrier, through = (names.index(a) for a in ("(barrier_open)", "(through t)"))
+    obs, info = env.reset(seed=seed, options=transit_start_options("t", seed))
     history = deque([obs] * 2, maxlen=2)
     row = {"seed": seed, "closed": False, "seen_at": None, "reopened": []}
-    skill, run, steps = "align_t", 0, 0
+    skill, run, steps = "push_through_t", 0, 0
 
     def done() -> bool:
-        return steps >= max_steps or bool(info["predicates"][through] and
-                                          info["predicates"][aligned])
+        return steps >= max_steps or bool(info["predicates"][through])
 
     while not done():
         actions, beliefs = policies[skill].sample(np.stack(history), seed=seed * 100_003 + steps)
@@ -52,7 +50,8 @@ def recovery_chain(env, policies, seed: int, close_at: int, max_steps: int,
                 row["closed"] = env.unwrapped.perturb("close_barrier")[0]
                 obs, info = env.unwrapped.observe()
                 history[-1] = obs
-            # align_t hands over when it believes the barrier closed, open_barrier when open.
+            # push_through_t hands over when it believes the barrier closed, open_barrier when
+            # it believes it open.
             wanted_open = skill == "open_barrier"
             run = run + 1 if (beliefs[k][barrier] >= 0.5) == wanted_open else 0
             if run >= DEBOUNCE and (wanted_open or len(row["reopened"]) < max_recoveries):
@@ -60,27 +59,26 @@ def recovery_chain(env, policies, seed: int, close_at: int, max_steps: int,
                     row["reopened"].append(bool(info["predicates"][barrier]))
                 elif row["seen_at"] is None:
                     row["seen_at"] = steps
-                skill, run = ("align_t" if wanted_open else "open_barrier"), 0
+                skill, run = ("push_through_t" if wanted_open else "open_barrier"), 0
                 break
             if done():
                 break
-    row.update(steps=steps, through=bool(info["predicates"][through]),
-               aligned=bool(info["predicates"][aligned]))
+    row.update(steps=steps, through=bool(info["predicates"][through]))
     return row
 
 
 def main() -> int:
     parser = argparse.ArgumentParser()
-    parser.add_argument("models", type=Path, help="folder with open_barrier/ and align_t/")
+    parser.add_argument("models", type=Path, help="folder with open_barrier/ and push_through_t/")
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=10_000)
-    parser.add_argument("--close-at", type=int, default=30, help="steps into align_t")
+    parser.add_argument("--close-at", type=int, default=30, help="steps into push_through_t")
     parser.add_argument("--max-steps", type=int, default=1000, help="per start, all skills")
     parser.add_argument("--max-recoveries", type=int, default=3)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     policies = {s: load_policy(args.models / s, compile="trace")
-                for s in ("open_barrier", "align_t")}
+                for s in ("open_barrier", "push_through_t")}
     env = gym.make("PACTS/PushBarrier-v0", max_episode_steps=args.max_steps + 16)
     rows = []
     for seed in tqdm(range(args.first_seed, args.first_seed + args.seeds), desc="recovery"):
@@ -94,8 +92,7 @@ def main() -> int:
                "open_barrier_stopped_with_barrier_open": sum(sum(r["reopened"]) for r in landed),
                "barrier_open_at_last_handover": sum(bool(r["reopened"] and r["reopened"][-1])
                                                     for r in landed),
-               "through": sum(r["through"] for r in landed),
-               "aligned": sum(r["aligned"] for r in landed)}
+               "through": sum(r["through"] for r in landed)}
     print(json.dumps(summary), flush=True)
     if args.json:
         args.json.write_text(json.dumps({"summary": summary, "starts": rows}, indent=2))

@@ -7,7 +7,8 @@
 
 Cube packing, pack_<c>: c is not packed, the gripper is empty at its start pose, and a seeded
 random subset of the other cubes is already packed. PushBarrier: open_barrier from a fresh
-scene; align_<b> with the barrier open and the other block, at random, already aligned.
+scene; push_through_<b> with the barrier open, the block on the start side and the other one, at
+random, already aligned; align_<b> from `through` starts (the block just past the gap).
 robosuite PickPlace, pick_place_<o>: o in the start bin, the arm at home, each other object in
 its own bin with probability 1/2 (--start full: all in the start bin, as a composed goal starts).
 
@@ -41,7 +42,7 @@ from pacts_core.planning.planner import Planner
 from pacts_ros.compose_eval import all_goals, goal_text
 from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
-from sim_bridge.envs.push_barrier import align_start_options, through_start_options
+from sim_bridge.envs.push_barrier import transit_start_options, through_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
 
@@ -63,14 +64,15 @@ def cube_skills():
                            f"(holding {c})": False}, starts(c)) for c in COLORS}
 
 
-def push_skills(start: str = "scene"):
-    """`start`: align skills from the scene (block on the start side) or from `through`
-    starts (the block just past the gap: what an alignment skill meets after a transit)."""
+def push_skills():
+    """open_barrier from a fresh scene; push_through_<b> with the barrier open and the block on
+    the start side; align_<b> from `through` starts (the block just past the gap: what an
+    alignment skill meets after a transit)."""
     skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
-    starts = through_start_options if start == "through" else align_start_options
     for b in BLOCK_NAMES:
-        skills[f"align_{b}"] = ({f"(through {b})": True, f"(aligned {b})": True},
-                                partial(starts, b))
+        skills[f"push_through_{b}"] = ({f"(through {b})": True},
+                                       partial(transit_start_options, b))
+        skills[f"align_{b}"] = ({f"(aligned {b})": True}, partial(through_start_options, b))
     return skills
 
 
@@ -108,9 +110,8 @@ def main() -> int:
     parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
     parser.add_argument("--perturb", metavar="KIND", help="a perturbation of the env, mid-episode")
     parser.add_argument("--perturb-at", type=int, default=40, help="steps into each episode")
-    parser.add_argument("--start", choices=["scene", "through", "full"], default="scene",
-                        help="push_barrier align skills: start on the start side or through; "
-                        "robosuite_pick_place: full puts every object in the start bin")
+    parser.add_argument("--start", choices=["scene", "full"], default="scene",
+                        help="robosuite_pick_place: full puts every object in the start bin")
     parser.add_argument("--stop-on", choices=["oracle", "beliefs"], default="oracle",
                         help="end an episode when the oracle shows the effects, or, as the "
                         "planner does, when the skill's own beliefs do (then the arm goes "
@@ -124,7 +125,7 @@ def main() -> int:
     if args.hold < 1:
         parser.error(f"--hold must be >= 1 step, got {args.hold}")
     env_id, skills_of, max_steps = ENVS[args.env]
-    allowed = {"push_barrier": ("scene", "through"), "robosuite_pick_place": ("scene", "full")}
+    allowed = {"robosuite_pick_place": ("scene", "full")}
     if args.start not in allowed.get(args.env, ("scene",)):
         parser.error(f"--start {args.start} does not apply to --env {args.env}")
     skills = skills_of(args.start) if args.env in allowed else skills_of()

@@ -1,13 +1,14 @@
-"""DAgger-style corrections for a learned PushBarrier align skill.
+"""DAgger-style corrections for a learned PushBarrier push_through or align skill.
 
-From the skill's evaluation starts (`align_start_options`: barrier open, agent at random, the
-other block aligned with probability 1/2) the learned skill runs for a random number of steps,
-unrecorded; then the scripted expert takes over from wherever the skill left the scene and
-finishes the task. Only the expert's frames are written, as monolithic demonstrations (a LeRobot
-v3 dataset) that `pacts segment` cuts like any other: the align segments then start from states
-the learned skill reaches and the expert never does on its own (a block pushed past its goal,
-stuck in the gap), which is what DAgger adds to behaviour cloning. Attempts where the skill
-already succeeded, or the expert fails, are skipped.
+From the skill's evaluation starts (push_through_<b>: `transit_start_options`, barrier open, the
+other block aligned with probability 1/2; align_<b>: `through_start_options`, the block just
+past the gap) the learned skill runs for a random number of steps, unrecorded; then the
+scripted expert takes over from wherever the skill left the scene and finishes the task. Only
+the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
+`pacts segment` cuts like any other: the skill's segments then start from states the learned
+skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
+gap), which is what DAgger adds to behaviour cloning. Attempts where the skill already reached
+its effect, or the expert fails, are skipped.
 
     .venv/bin/python -P scripts/record_corrections.py models/push_barrier/align_t \
         --out runs/corrections --episodes 150 --seed 30000
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.inference import load_policy
-from sim_bridge.envs.push_barrier import align_start_options
+from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import demo_features, write_demos
 from sim_bridge.experts.push_barrier import (
@@ -37,9 +38,9 @@ ATTEMPTS_PER_EPISODE = 5  # many lead-ins succeed alone or leave a scene the exp
 class LeadIn:
     """Runs the learned skill in receding horizon for a seeded number of steps."""
 
-    def __init__(self, policy, block: str, steps: tuple[int, int], execute_steps: int):
+    def __init__(self, policy, effect: str, steps: tuple[int, int], execute_steps: int):
         self.policy = policy
-        self.block = block
+        self.effect = effect
         self.steps = steps
         self.execute_steps = execute_steps
 
@@ -54,14 +55,15 @@ class LeadIn:
                 obs, _, _, _, info = env.step(action)
                 history.append(obs)
                 done += 1
-                if info["predicates"][u.predicate_names.index(f"(aligned {self.block})")]:
+                if info["predicates"][u.predicate_names.index(self.effect)]:
                     return None  # the skill did it alone: nothing to correct
         return obs, info
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("skill", type=Path, help="checkpoint folder of align_t or align_l")
+    parser.add_argument("skill", type=Path,
+                        help="checkpoint folder of push_through_<b> or align_<b>")
     parser.add_argument("--out", type=Path, required=True, help="new dataset folder")
     parser.add_argument("--episodes", type=int, default=150)
     parser.add_argument("--seed", type=int, default=30_000)
@@ -75,8 +77,10 @@ def main() -> int:
                      f"{list(SKILLS[1:])}")
     if not 1 <= args.lead_in[0] <= args.lead_in[1]:
         parser.error(f"--lead-in must be 1 <= MIN <= MAX, got {args.lead_in}")
-    block = policy.skill[-1]
-    lead_in = LeadIn(policy, block, tuple(args.lead_in), args.execute_steps)
+    kind, block = policy.skill.rsplit("_", 1)
+    effect, starts = ((f"(aligned {block})", through_start_options) if kind == "align"
+                      else (f"(through {block})", transit_start_options))
+    lead_in = LeadIn(policy, effect, tuple(args.lead_in), args.execute_steps)
     order = [block] + [b for b in BLOCK_NAMES if b != block]
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     write_demos(
@@ -85,7 +89,7 @@ def main() -> int:
         features=lambda u: demo_features(u, "observation.predicates", False, skill_index),
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s), seed=s, order=order,
-            reset_options=align_start_options(block, s),
+            reset_options=starts(block, s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
         ),
         env_kwargs={"max_episode_steps": EPISODE_STEPS},

@@ -176,21 +176,23 @@ def push_setup(problem, script_overrides=None):
     world = FakeWorld(problem.initial_state, problem.atoms)
     scripts = {"open_barrier": {2: {"(barrier_open)": True}}}
     for b in ("t", "l"):
-        scripts[f"align_{b}"] = {3: {f"(through {b})": True}, 8: {f"(aligned {b})": True}}
+        scripts[f"push_through_{b}"] = {6: {f"(through {b})": True}}
+        scripts[f"align_{b}"] = {5: {f"(aligned {b})": True}}
     scripts.update(script_overrides or {})
     handles = {name: FakeSkill(world, s) for name, s in scripts.items()}
-    skills = {"open_barrier": "(open_barrier)", "align_t": "(align t)", "align_l": "(align l)"}
+    skills = {"open_barrier": "(open_barrier)", "align_t": "(align t)", "align_l": "(align l)",
+              "push_through_t": "(push_through t)", "push_through_l": "(push_through l)"}
     return world, handles, Executor(problem=problem, skills=skills, handles=handles)
 
 
-def test_closing_the_barrier_mid_align_stops_the_skill_and_replans(push):
+def test_closing_the_barrier_mid_transit_stops_the_skill_and_replans(push):
     world, handles, executor = push_setup(push)
     executor.set_goal("(and (aligned t) (aligned l))")
     closed = []
 
     def close_once(w):
         active = handles[executor.active_skill] if executor.active_skill else None
-        if not closed and executor.active_skill.startswith("align") and active.ticks == 5:
+        if not closed and executor.active_skill.startswith("push_through") and active.ticks == 3:
             w.atoms.discard("(barrier_open)")
             closed.append(executor.active_skill)
 
@@ -201,9 +203,9 @@ def test_closing_the_barrier_mid_align_stops_the_skill_and_replans(push):
     violation = next(e for e in events if e.kind is EventKind.VIOLATION)
     assert "(barrier_open)" in violation.message
     replanned = next(e for e in events if e.kind is EventKind.REPLANNED)
-    assert replanned.plan[0] == "(open_barrier)"  # the planner reopens it before aligning
+    assert replanned.plan[0] == "(open_barrier)"  # the planner reopens it before passing
     assert handles["open_barrier"].starts == 2
-    # The align skill that lost its precondition was stopped, not left running.
+    # The transit skill that lost its precondition was stopped, not left running.
     assert handles[closed[0]].starts == 2
 
 

@@ -1,7 +1,8 @@
 """The executor in process on the PushBarrier simulator, with oracle-driven scripted skills.
 
 Each skill is the scripted pushing expert: open_barrier presses the button (the expert does
-that first whenever the barrier is closed), align_<b> pushes block b first (order [b, other]).
+that first whenever the barrier is closed in front of its first block), push_through_<b> and
+align_<b> push block b first (order [b, other]).
 Beliefs are the simulator's oracle predicates.
 """
 
@@ -19,8 +20,10 @@ import sim_bridge  # noqa: F401  (registers the environments)
 
 PDDL = Path(__file__).resolve().parents[1] / "pddl" / "push_barrier"
 MAX_TICKS = 3000  # 300 s at 10 Hz; the whole task takes ~50 s of simulated time
-SKILLS = {"open_barrier": "(open_barrier)", "align_t": "(align t)", "align_l": "(align l)"}
-ORDERS = {"open_barrier": ["t", "l"], "align_t": ["t", "l"], "align_l": ["l", "t"]}
+SKILLS = {"open_barrier": "(open_barrier)", "push_through_t": "(push_through t)",
+          "push_through_l": "(push_through l)", "align_t": "(align t)", "align_l": "(align l)"}
+ORDERS = {"open_barrier": ["t", "l"], "push_through_t": ["t", "l"], "push_through_l": ["l", "t"],
+          "align_t": ["t", "l"], "align_l": ["l", "t"]}
 
 
 class PushSim:
@@ -96,43 +99,74 @@ def test_problem_atoms_are_the_simulator_predicates(problem):
     assert problem.state(sim.oracle()) == problem.initial_state
 
 
-def test_closing_the_barrier_mid_align_is_detected_and_recovered(problem):
+def test_closing_the_barrier_mid_transit_is_detected_and_recovered(problem):
     sim, handles, executor = make(problem, seed=0)
     executor.set_goal(problem.goal.text)
-    closed = []
+    closed, transit_ticks = [], []
 
-    def close_once_t_is_through(s):
-        # The gate refuses to close on a block in the gap: wait until the T has passed it.
-        if not closed and executor.active_skill == "align_t" and s.oracle()["(through t)"]:
-            ok, _ = s.env.unwrapped.perturb("close_barrier")
-            if ok:
-                closed.append(s.time)
+    def close_once_the_t_is_under_way(s):
+        # 10 steps into push_through_t the T is still on the start side, clear of the gap.
+        if executor.active_skill == "push_through_t":
+            transit_ticks.append(s.time)
+        if not closed and len(transit_ticks) == 10:
+            ok, message = s.env.unwrapped.perturb("close_barrier")
+            assert ok, message
+            closed.append(s.time)
 
-    sim.hooks.append(close_once_t_is_through)
+    sim.hooks.append(close_once_the_t_is_under_way)
     events = run(sim, executor)
     assert closed, "the perturbation never fired"
     assert executor.status is PlanState.SUCCEEDED, executor.message
     violation = next(e for e in events if e.kind is EventKind.VIOLATION)
-    assert "(barrier_open)" in violation.message and violation.active_skill == "align_t"
+    assert "(barrier_open)" in violation.message and violation.active_skill == "push_through_t"
     assert violation.time - closed[0] <= 2 * sim.dt + 1e-9  # seen within the debounce
     assert executor.replans == 1
     assert handles["open_barrier"].starts == 2  # reopened by the new plan
+    assert handles["push_through_t"].starts == 2  # stopped, then run again
+    truth = sim.oracle()
+    assert truth["(aligned t)"] and truth["(aligned l)"]
+
+
+def test_a_barrier_closed_behind_the_t_is_reopened_for_the_l_only(problem):
+    sim, handles, executor = make(problem, seed=3)
+    executor.set_goal("(and (aligned t) (aligned l))")
+    closed = []
+
+    def close_once_the_t_is_through(s):
+        if not closed and executor.active_skill == "align_t" and not s.oracle()["(through l)"]:
+            ok, message = s.env.unwrapped.perturb("close_barrier")
+            assert ok, message
+            closed.append(executor.active_skill)
+
+    sim.hooks.append(close_once_the_t_is_through)
+    run(sim, executor)
+    assert executor.status is PlanState.SUCCEEDED, executor.message
+    if closed:  # the plan aligned the T before passing the L: align_t kept running
+        assert handles["align_t"].starts == 1 and handles["open_barrier"].starts == 2
+    else:  # the plan passed both blocks first: the closing had nothing left to block
+        assert handles["push_through_l"].starts == 1
     truth = sim.oracle()
     assert truth["(aligned t)"] and truth["(aligned l)"]
 
 
 def test_a_novel_goal_aligns_only_the_l(problem):
     sim, handles, executor = make(problem, seed=1)
-    assert executor.set_goal("(aligned l)") == ["(open_barrier)", "(align l)"]
-    run(sim, executor)
+    assert executor.set_goal("(aligned l)") == ["(open_barrier)", "(push_through l)",
+                                                "(align l)"]
+    events = run(sim, executor)
     assert executor.status is PlanState.SUCCEEDED, executor.message
-    assert handles["align_t"].starts == 0 and executor.replans == 0
+    assert handles["align_t"].starts == 0 and handles["push_through_t"].starts == 0
+    # The only replans: pushed toward its goal, the L just through turns a corner back over the
+    # barrier's far face (seed 1: twice), and push_through_l runs again.
+    violations = [e for e in events if e.kind is EventKind.VIOLATION]
+    assert len(violations) == executor.replans <= 3
+    assert all("needs (through l)" in e.message for e in violations)
     assert sim.oracle()["(aligned l)"]
 
 
 def test_nudging_an_aligned_block_mid_skill_is_redone_after_it(problem):
     sim, handles, executor = make(problem, seed=2)
-    assert executor.set_goal(problem.goal.text)[1] == "(align t)"
+    assert sorted(executor.set_goal(problem.goal.text)) == sorted(SKILLS.values())
     nudged = []
 
     def nudge_t_while_l_goes_through(s):

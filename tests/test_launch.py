@@ -165,7 +165,8 @@ def launched_parameters(process) -> dict:
 @pytest.mark.parametrize("launch,skills,planner", [
     ("cube_packing.launch.yaml", ["pack_red", "pack_green", "pack_blue", "pack_yellow"],
      {"home_service": "/sim_bridge/home", "step_pause_s": 2.0}),
-    ("push_barrier.launch.yaml", ["open_barrier", "align_t", "align_l"],
+    ("push_barrier.launch.yaml", ["open_barrier", "push_through_t", "push_through_l", "align_t",
+                                  "align_l"],
      {"domain": "pddl/push_barrier/domain.pddl", "home_service": ""}),
     ("robosuite_pick_place.launch.yaml",
      ["pick_place_milk", "pick_place_bread", "pick_place_cereal", "pick_place_can"],

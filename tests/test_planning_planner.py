@@ -81,11 +81,11 @@ def test_negative_goals_plan_through_the_compiled_twins():
     planner = Planner(problem=push)
     goal = push.parse_goal("(and (aligned t) (not (through l)))")
     plan = planner.plan(push.initial_state, goal)
-    assert [a.name for a in plan] == ["(open_barrier)", "(align t)"]
+    assert [a.name for a in plan] == ["(open_barrier)", "(push_through t)", "(align t)"]
     assert planner.plan(frozenset({"(through l)"}), goal) is None  # nothing undoes (through l)
     assert "no available action makes (through l) false" in planner.explain_unsolvable(
         frozenset({"(through l)"}), goal)
-    # Aligning needs the barrier open and nothing closes it: only the search can tell.
+    # Passing needs the barrier open and nothing closes it: only the search can tell.
     closed = push.parse_goal("(and (aligned t) (not (barrier_open)))")
     assert planner.plan(push.initial_state, closed) is None
     assert "found no sequence" in planner.explain_unsolvable(push.initial_state, closed)
@@ -94,15 +94,18 @@ def test_negative_goals_plan_through_the_compiled_twins():
 def test_push_barrier_plan_opens_the_barrier_first():
     push = load("push_barrier")
     plan = Planner(problem=push).plan(push.initial_state, push.goal)
-    assert plan[0].name == "(open_barrier)"
-    assert sorted(a.name for a in plan[1:]) == ["(align l)", "(align t)"]
+    names = [a.name for a in plan]
+    assert names[0] == "(open_barrier)" and len(names) == 5
+    for b in ("t", "l"):  # each block passes before it is aligned
+        assert names.index(f"(push_through {b})") < names.index(f"(align {b})")
 
 
 def test_step_order_moves_free_steps_first_and_keeps_every_dependency():
     push = load("push_barrier")
-    order = ["(align l)", "(align t)", "(open_barrier)"]
+    order = ["(push_through l)", "(align l)", "(push_through t)", "(align t)", "(open_barrier)"]
     plan = Planner(problem=push, step_order=order).plan(push.initial_state, push.goal)
-    assert [a.name for a in plan] == ["(open_barrier)", "(align l)", "(align t)"]
+    assert [a.name for a in plan] == ["(open_barrier)", "(push_through l)", "(align l)",
+                                      "(push_through t)", "(align t)"]
 
 
 def test_step_order_ranks_the_robosuite_objects_tallest_first():

@@ -52,10 +52,15 @@ def test_pack_effects_are_what_the_skill_beliefs_show_at_its_end(cubes):
 def test_push_barrier_atoms_and_actions(push):
     assert list(push.atoms) == ["(barrier_open)", "(through t)", "(through l)", "(aligned t)",
                                 "(aligned l)"]
-    assert sorted(push.actions) == ["(align l)", "(align t)", "(open_barrier)"]
+    assert sorted(push.actions) == ["(align l)", "(align t)", "(open_barrier)",
+                                    "(push_through l)", "(push_through t)"]
+    transit = push.action("(push_through t)")
+    assert transit.precondition.true == {"(barrier_open)"}
+    assert transit.precondition.false == {"(through t)"}
+    assert transit.effect.true == {"(through t)"}
     align = push.action("(align t)")
-    assert align.precondition.true == {"(barrier_open)"}
-    assert align.effect.true == {"(through t)", "(aligned t)"}
+    assert align.precondition.true == {"(through t)"} and not align.precondition.false
+    assert align.effect.true == {"(aligned t)"}
     assert push.initial_state == frozenset()
 
 

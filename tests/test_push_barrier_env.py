@@ -304,16 +304,16 @@ def test_rewards_stay_in_unit_interval_under_random_actions():
         assert 0.0 <= reward <= 1.0
 
 
-def test_align_start_options_are_seeded_and_name_a_bad_block():
-    from sim_bridge.envs.push_barrier import align_start_options
+def test_transit_start_options_are_seeded_and_name_a_bad_block():
+    from sim_bridge.envs.push_barrier import transit_start_options
 
-    starts = [align_start_options("t", seed) for seed in range(40)]
-    assert starts == [align_start_options("t", seed) for seed in range(40)]
+    starts = [transit_start_options("t", seed) for seed in range(40)]
+    assert starts == [transit_start_options("t", seed) for seed in range(40)]
     assert all(s["barrier_open"] and s["aligned"] in ([], ["l"]) for s in starts)
     assert 5 < sum(s["aligned"] == ["l"] for s in starts) < 35  # about half of 40
-    assert align_start_options("l", 3)["aligned"] in ([], ["t"])
+    assert transit_start_options("l", 3)["aligned"] in ([], ["t"])
     with pytest.raises(ValueError, match="unknown block 'x'"):
-        align_start_options("x", 0)
+        transit_start_options("x", 0)
 
 
 def test_through_start_options_place_the_block_past_the_gap():

@@ -73,21 +73,27 @@ def test_expert_motion_is_bounded(episodes):
 
 @pytest.mark.slow
 def test_skill_labels_follow_the_predicates(episodes):
+    """open_barrier until the barrier opens; then, for the first block in `order` not yet
+    aligned, push_through until it is through and align until it is aligned."""
+    through, aligned = {"t": 1, "l": 2}, {"t": 3, "l": 4}
     for run in episodes:
         skills, pred = run["skill"], run["pred"]
-        first, second = (f"align_{b}" for b in run["order"])
         opened = int(np.argmax(pred[:, 0]))  # first frame that observes (barrier_open)
-        assert set(skills[:opened]) == {"open_barrier"} and skills[opened] == first
-        t_index = {"align_t": 3, "align_l": 4}[first]
-        handover = int(np.argmax(skills == second))
-        assert handover > opened and pred[handover, t_index]  # the first block is aligned by then
-        assert set(skills[handover:]) == {second}
+        assert set(skills[:opened]) == {"open_barrier"}
+        for k in range(opened, len(skills)):
+            block = next(b for b in run["order"] if not pred[k, aligned[b]])
+            kind = "align" if pred[k, through[block]] else "push_through"
+            assert skills[k] == f"{kind}_{block}", k
+        first, second = run["order"]
+        shown = list(dict.fromkeys(skills))  # each skill in the order it first acted
+        assert shown == ["open_barrier", f"push_through_{first}", f"align_{first}",
+                         f"push_through_{second}", f"align_{second}"]
 
 
 def test_expert_runs_a_single_skill_from_a_reset_option():
     env = gym.make("PACTS/PushBarrier-v0")
     run = rollout(env, PushBarrierExpert(seed=1), seed=1, options={"aligned": ["t"]})
-    assert run["success"] and set(run["skill"]) == {"align_l"}
+    assert run["success"] and list(dict.fromkeys(run["skill"])) == ["push_through_l", "align_l"]
     run = rollout(
         env, PushBarrierExpert(seed=2), seed=2, options={"through": ["l"]}, order=["l", "t"]
     )

@@ -71,12 +71,13 @@ def test_dense_predicates_and_skill_labels(dataset):
         np.testing.assert_array_equal(pred[:, 0], ep["observation.state"][:, -1])  # barrier flag
         opened = int(np.argmax(pred[:, 0]))
         assert (skill[:opened] == SKILLS.index("open_barrier")).all()
-        aligns = skill[opened:]
-        assert set(np.unique(aligns)) == {SKILLS.index("align_t"), SKILLS.index("align_l")}
-        assert np.count_nonzero(np.diff(aligns)) == 1  # one block, then the other
-        first_aligned = 3 if aligns[0] == SKILLS.index("align_t") else 4
-        switch = opened + int(np.argmax(aligns != aligns[0]))
-        assert pred[switch, first_aligned] == 1.0
+        shown = [SKILLS[i] for i in dict.fromkeys(skill[opened:].tolist())]
+        assert sorted(shown) == ["align_l", "align_t", "push_through_l", "push_through_t"]
+        for name in shown:  # each block: through, then aligned, before the other's turn
+            frames = np.flatnonzero(skill[:-1] == SKILLS.index(name))  # the last repeats one
+            assert np.all(np.diff(frames) == 1), name  # one unbroken run
+            effect = {"push_through_t": 1, "push_through_l": 2, "align_t": 3, "align_l": 4}[name]
+            assert not pred[frames, effect].any() and pred[frames[-1] + 1, effect] == 1.0
 
 
 def test_video_frames_are_the_pixel_observations(dataset):
@@ -134,9 +135,9 @@ def test_a_barrier_closed_early_sends_the_expert_back_and_is_cut_as_an_interrupt
     opened, closed, reopened = np.flatnonzero(np.diff(open_flag) != 0)[:3] + 1
     assert open_flag[opened] and not open_flag[closed] and open_flag[reopened]
     first = int(skill[opened])
-    assert SKILLS[first].startswith("align_")
-    assert set(skill[opened:closed].tolist()) == {first}  # aligning when it closed
-    assert 5 <= closed - opened <= 61  # 5-60 aligning steps in
+    assert SKILLS[first].startswith("push_through_")
+    assert set(skill[opened:closed].tolist()) == {first}  # pushing through when it closed
+    assert 5 <= closed - opened <= 61  # 5-60 push_through steps in
     block = SKILLS[first][-1]
     through = episode["observation.predicates"][closed, 1 + "tl".index(block)]
     assert not through  # closed in front of the block
@@ -177,7 +178,8 @@ def test_a_lead_in_hands_its_last_state_to_the_expert_unrecorded():
     start, _ = env.reset(seed=SEED, options=options)
     assert frames is not None
     assert not np.allclose(frames["observation.state"][0], start)  # the lead-in moved the agent
-    assert set(frames["skill_index"].reshape(-1)) == {SKILLS.index("align_t")}
+    assert set(frames["skill_index"].reshape(-1)) == {SKILLS.index("push_through_t"),
+                                                      SKILLS.index("align_t")}
     assert frames["observation.predicates"][-1].all()
     assert demonstration(env, PushBarrierExpert(seed=SEED), seed=SEED, reset_options=options,
                          lead_in=lambda env, obs: None) is None

@@ -1,5 +1,5 @@
 """scripts/record_corrections.py with the shipped align_t: the expert's episode starts where the
-learned skill's lead-in left the scene, segments into align_t, and a non-align skill is refused."""
+learned skill's lead-in left the scene (a `through` start), and open_barrier is refused."""
 
 import subprocess
 import sys
@@ -21,7 +21,7 @@ def run(*args):
 def test_corrections_start_from_the_lead_ins_state(tmp_path):
     import gymnasium as gym
     import sim_bridge.envs  # noqa: F401
-    from sim_bridge.envs.push_barrier import align_start_options
+    from sim_bridge.envs.push_barrier import through_start_options
     from sim_bridge.experts.push_barrier import SKILLS
 
     out = tmp_path / "corrections"
@@ -32,14 +32,14 @@ def test_corrections_start_from_the_lead_ins_state(tmp_path):
     assert ds.num_episodes == 1
     episode = ds.episode(0)
     env = gym.make("PACTS/PushBarrier-v0")
-    reset_state, _ = env.reset(seed=30001, options=align_start_options("t", 30001))
+    reset_state, _ = env.reset(seed=30001, options=through_start_options("t", 30001))
     first = episode["observation.state"][0]
     assert np.linalg.norm(first[:2] - reset_state[:2]) > 5.0  # 24 steps of the skill moved it
     assert episode["skill_index"].reshape(-1)[0] == SKILLS.index("align_t")
     assert episode["observation.predicates"][-1].all()
 
 
-def test_a_skill_that_is_not_an_align_is_refused(tmp_path):
+def test_open_barrier_is_refused(tmp_path):
     result = run(MODELS / "open_barrier", "--out", tmp_path / "x", "--episodes", "1")
     assert result.returncode == 2 and "corrections need one of" in result.stderr
     assert not (tmp_path / "x").exists()

@@ -296,13 +296,14 @@ def test_a_barrier_closed_in_front_of_the_block_cuts_an_interrupted_attempt(push
     # The attempt keeps the closed frames 7-9, up to the one before the barrier is open again.
     assert find_segments(labels, 0, skills, push_domain) == [
         Segment("open_barrier", 0, 0, 3),
-        Segment("align_t", 0, 3, 9, interruption=7),
+        Segment("push_through_t", 0, 3, 9, interruption=7),
         Segment("open_barrier", 0, 7, 10),
-        Segment("align_t", 0, 10, 14),
+        Segment("push_through_t", 0, 10, 13),
+        Segment("align_t", 0, 13, 14),
     ]
     # Keeping only the first 2 closed frames ends the attempt at frame 8.
     assert find_segments(labels, 0, skills, push_domain, interruption_frames=2)[1] == Segment(
-        "align_t", 0, 3, 8, interruption=7
+        "push_through_t", 0, 3, 8, interruption=7
     )
     with pytest.raises(ValueError, match="interruption_frames must be >= 1"):
         find_segments(labels, 0, skills, push_domain, interruption_frames=0)
@@ -314,7 +315,8 @@ def test_a_barrier_closed_behind_the_block_leaves_the_segment_whole(push_domain)
                                            "(through t)": [(8, True)],
                                            "(aligned t)": [(14, True)]})
     assert find_segments(labels, 0, skills, push_domain) == [
-        Segment("open_barrier", 0, 0, 3), Segment("align_t", 0, 3, 14)
+        Segment("open_barrier", 0, 0, 3), Segment("push_through_t", 0, 3, 8),
+        Segment("align_t", 0, 8, 14),
     ]
 
 

@@ -1,4 +1,4 @@
-# The composed PushBarrier stack: simulator, three learned skills, the planner.
+# The composed PushBarrier stack: simulator, five learned skills, the planner.
 #   ros2 launch pacts_ros push_barrier.launch.yaml      (or: pacts-ros launch pacts_ros ...)
 #   container:=true: skills in one component_container, simulator + planner in another (as in
 #   cube_packing.launch.yaml)
@@ -8,7 +8,8 @@ launch:
 - arg: {name: models, default: models/push_barrier}
 - arg: {name: state_source, default: beliefs}
 - arg: {name: container, default: "false"}
-# The expert aligns a block in 25-40 s (250-400 steps at 10 Hz); a learned skill gets twice that.
+# The expert pushes a block through and aligns it in 25-40 s (250-400 steps at 10 Hz); a
+# learned skill gets twice that.
 - arg: {name: skill_timeout_s, default: "80.0"}
 - arg: {name: max_step_failures, default: "2"}
 - group:
@@ -23,6 +24,24 @@ launch:
         param:
         - {name: skill, value: open_barrier}
         - {name: checkpoint, value: $(var models)/open_barrier}
+    - node: &push_through_t
+        pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
+        exec: skill_node
+        name: push_through_t
+        param:
+        - {name: skill, value: push_through_t}
+        - {name: checkpoint, value: $(var models)/push_through_t}
+    - node: &push_through_l
+        pkg: pacts_ros
+        respawn: "true"
+        respawn_delay: 1.0
+        exec: skill_node
+        name: push_through_l
+        param:
+        - {name: skill, value: push_through_l}
+        - {name: checkpoint, value: $(var models)/push_through_l}
     - node: &align_t
         pkg: pacts_ros
         respawn: "true"
@@ -50,6 +69,8 @@ launch:
     respawn_delay: 1.0
     composable_node:
     - {<<: *open_barrier, plugin: SkillNode}
+    - {<<: *push_through_t, plugin: SkillNode}
+    - {<<: *push_through_l, plugin: SkillNode}
     - {<<: *align_t, plugin: SkillNode}
     - {<<: *align_l, plugin: SkillNode}
 # The simulator, the lifecycle manager (bringing up node_names, the skills above, in that
@@ -58,7 +79,7 @@ launch:
     file: $(dirname)/stack.launch.yaml
     arg:
     - {name: env, value: push_barrier}
-    - {name: node_names, value: "[open_barrier, align_t, align_l]"}
+    - {name: node_names, value: "[open_barrier, push_through_t, push_through_l, align_t, align_l]"}
     - {name: seed, value: $(var seed)}
     - {name: camera, value: $(var camera)}
     - {name: container, value: $(var container)}

@@ -1,11 +1,11 @@
 """`pacts compose-eval`: zero-shot composition over the ROS graph, with and without perturbations.
 
-Every non-empty subset of the env's four objects is a goal (no demonstration handles a subset
-alone: cubes packed, robosuite objects in their bins); each runs through /planner/set_goal on
+Every non-empty subset of the env's objects is a goal (no demonstration handles a subset
+alone: cubes packed, robosuite objects in their bins, PushBarrier blocks aligned); each runs through /planner/set_goal on
 one running stack, the simulator and the planner's symbolic state reset between goals. With
 perturbations, the first goal object taken as done is undone again (`unpack <cube>`,
-`knock <object>`; with a single-object goal the planner usually ends first; the report counts
-the perturbations that landed).
+`knock <object>`; with a single-object goal the planner usually ends first; PushBarrier closes
+the barrier once a goal block is through; the report counts the perturbations that landed).
 """
 
 import argparse
@@ -19,13 +19,18 @@ import numpy as np
 from tqdm import tqdm
 
 # env -> its objects, the atom a goal asks for of each, the perturbation that undoes it, and
-# the seconds a four-object goal with one perturbation needs on a loaded machine
+# the seconds a four-object goal with one perturbation needs on a loaded machine; `trigger`
+# (default: the goal atom) is the atom whose truth sends the perturbation, `flips` (default:
+# the goal atom) the one it makes false.
 TASKS = {
     "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
                          undo="unpack {}", title="cube packing", timeout_s=90.0),
     "robosuite_pick_place": dict(objects=("milk", "bread", "cereal", "can"), atom="(in_bin {})",
                                  undo="knock {}", title="robosuite PickPlace, Panda arm",
                                  timeout_s=240.0),
+    "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", undo="close_barrier",
+                         trigger="(through {})", flips="(barrier_open)",
+                         title="PushBarrier", timeout_s=240.0),
 }
 
 
@@ -48,6 +53,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     client.call(client.reset_state_client, Trigger.Request())
     time.sleep(0.3)  # one oracle reading of the fresh scene
     atom, undo = TASKS[env]["atom"], TASKS[env]["undo"]
+    trigger, flips = TASKS[env].get("trigger", atom), TASKS[env].get("flips", atom)
     run = client.set_goal(goal_text(colors, env))
     perturbed_atom, pending = None, perturb
     deadline = time.monotonic() + timeout
@@ -58,13 +64,13 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
         _note_first(sensed, client.oracle, colors, atom)
         _note_first(believed, client.symbolic, colors, atom)
         if pending:
-            # The perturbation undoes progress: a goal object as soon as both the simulator
-            # and the planner take it as done.
-            done = [c for c in colors if client.oracle.get(atom.format(c))
-                    and client.symbolic.get(atom.format(c))]
+            # The perturbation undoes progress as soon as both the simulator and the planner
+            # take a goal object's trigger atom as done (cube packing: the object packed).
+            done = [c for c in colors if client.oracle.get(trigger.format(c))
+                    and client.symbolic.get(trigger.format(c))]
             if done:
                 target = rng.choice(done)
-                perturbed_atom, pending = atom.format(target), False
+                perturbed_atom, pending = flips.format(target), False
                 client.perturb(undo.format(target))
         time.sleep(0.05)
     client.go_home()
@@ -107,10 +113,11 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
         "",
         f"All {len(all_goals(env))} non-empty subsets of {', '.join(task['objects'])} x "
         f"{seeds} seed(s), each goal sent to /planner/set_goal of one running stack "
-        f"(sim_bridge_node, four skill nodes, planner_node); {len(rows)} goals in "
+        f"(sim_bridge_node, the skill nodes, planner_node); {len(rows)} goals in "
         f"{wall_s / 60:.1f} min. Success = the planner reports SUCCEEDED and the simulator's "
         f"oracle agrees that every goal atom {task['atom'].format('o')} holds; the perturbation "
-        f"is `{task['undo'].format('o')}`.",
+        f"is `{task['undo'].format('o')}`, sent once {task.get('trigger', task['atom']).format('o')} "
+        "holds for a goal object.",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "
@@ -190,7 +197,7 @@ def register(subparsers) -> None:
                         help="folder for report.md, results.json and the stack's logs")
     parser.add_argument("--env", choices=sorted(TASKS), default="cube_packing",
                         help="the stack to compose (its launch file and objects)")
-    parser.add_argument("--seeds", type=int, default=1, help="repetitions of the 15 goals")
+    parser.add_argument("--seeds", type=int, default=1, help="repetitions of the goals (15 for four objects)")
     parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
     parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both",
                         help="undo the first goal object taken as done: never, always, or both")

@@ -33,13 +33,13 @@ SCENARIOS = {
     ),
     "push_barrier": dict(
         launch="launch/push_barrier.launch.yaml",
-        skills=["open_barrier", "align_t", "align_l"],
-        goal="(aligned t)",
+        skills=["open_barrier", "push_through_t", "push_through_l", "align_t", "align_l"],
+        goal="(and (aligned t) (aligned l))",
         perturb="close_barrier",
-        perturb_when="(barrier_open)",
-        # open_barrier stops with the agent still on the button, which would reopen the gate
-        # at once: close it 3 s later, when align_t has (so far always) led the agent away.
-        perturb_delay_s=3.0,
+        # closed once the T is through (2 s later, when push_through_t has handed over): the
+        # planner must open it again before the L can pass
+        perturb_when="(through t)",
+        perturb_delay_s=2.0,
         perturbed_atom="(barrier_open)",
     ),
     "robosuite_pick_place": dict(

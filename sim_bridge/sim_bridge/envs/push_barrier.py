@@ -28,9 +28,10 @@ GOAL_CLEARANCE = 32.0  # px between a block placed `through` and another block's
 PLACEMENT_TRIES = 200
 
 
-def align_start_options(block: str, seed: int) -> dict:
-    """Reset options of a seeded align_<block> start: the barrier open and the other block
-    aligned with probability 1/2 (the skill evaluation's starts)."""
+def transit_start_options(block: str, seed: int) -> dict:
+    """Reset options of a seeded push_through_<block> start: the barrier open, the block on the
+    start side and the other block aligned with probability 1/2 (the skill evaluation's
+    starts)."""
     if block not in BLOCK_NAMES:
         raise ValueError(f"unknown block {block!r}; known: {list(BLOCK_NAMES)}")
     rng = np.random.default_rng(seed)

@@ -3,9 +3,10 @@
 PushBarrierExpert is a state-feedback policy: every control step it decides afresh from the
 world state alone (no queue, no memory of its own choices), so that a policy that sees the
 state can imitate it. Each step: the pending blocks are those not aligned, in `order`; if the
-barrier is closed while a pending block still has to pass it, the agent heads for the button
-(skill open_barrier); otherwise the first pending block is pushed (align_t, align_l) toward a
-pose chosen from its pose alone: in front of the gap, through it, or its goal. The pushing
+barrier is closed while the first of them still has to pass it, the agent heads for the button
+(skill open_barrier); otherwise the first pending block is pushed toward a pose chosen from its
+pose alone: in front of the gap or through it (push_through_t, push_through_l), then its goal
+(align_t, align_l). The pushing
 itself is PushAligner's (push_barrier_feedback).
 """
 
@@ -22,7 +23,7 @@ from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
 from sim_bridge.experts.push_barrier_feedback import PushAligner, PushAlignerConfig, PushProfile
 
-SKILLS = ("open_barrier", "align_t", "align_l")
+SKILLS = ("open_barrier", "push_through_t", "push_through_l", "align_t", "align_l")
 STARTS = ("scene", "through")
 TASK = "open the barrier and align both blocks"
 
@@ -78,7 +79,8 @@ class PushBarrierExpertConfig:
 
 
 class PushBarrierExpert:
-    """Opens the barrier, then aligns the blocks in `order`; `skill` names the current skill.
+    """Opens the barrier, then pushes the blocks in `order` through it and onto their goals;
+    `skill` names the current skill.
     Deterministic: the action is a function of the world state and `order` (`seed` is
     accepted for the recorders' interface and draws nothing)."""
 
@@ -111,11 +113,11 @@ class PushBarrierExpert:
         if not pending:
             self.skill = f"align_{self.order[-1]}"
             return world.agent_position.astype(np.float32)
-        if not world.barrier_open and not all(world.through(b) for b in pending):
+        if not world.barrier_open and not world.through(pending[0]):
             self.skill = "open_barrier"  # the same rule re-opens a barrier closed mid-task
             return self._to_button().astype(np.float32)
         block = pending[0]
-        self.skill = f"align_{block}"
+        self.skill = f"align_{block}" if world.through(block) else f"push_through_{block}"
         pose, profile = self.pose_target(block)
         return self.aligner.target(world, block, pose, profile).astype(np.float32)
 
@@ -186,9 +188,9 @@ def record_push_barrier(
     `close_barrier_late`: the fraction of episodes (drawn from each episode's seed) in which the
     barrier is closed once both blocks are through, so that align segments also show a closed
     barrier. `close_barrier_early`: the fraction in which it is closed in front of a block
-    being aligned, 5-60 steps into that align (drawn from the seed too); the expert goes back
-    to the button, so the toolkit cuts an interrupted align attempt and a second open_barrier
-    segment from the episode. `start`: "scene" (the task from its start) or "through"
+    being pushed through, 5-60 steps into that push_through (drawn from the seed too); the
+    expert goes back to the button, so the toolkit cuts an interrupted push_through attempt and
+    a second open_barrier segment from the episode. `start`: "scene" (the task from its start) or "through"
     (alignment demonstrations: a block just through the open gap, the other placed as
     `through_start_options` draws it, the episode ending once the block is aligned; cheap data
     for the hard phase). `env_kwargs` go to gym.make."""
@@ -254,8 +256,8 @@ def demonstration(
     configuration (both blocks aligned) is in the data. `close_barrier_late`: close the barrier
     (the env's perturbation) as soon as both blocks and the agent are beyond it; the expert
     goes on aligning, since only a block still to pass needs the barrier open.
-    `close_barrier_early_after`: close it once that many steps of aligning have passed, with the
-    block being aligned still on the start side (and none in the gap); the expert then goes
+    `close_barrier_early_after`: close it once that many steps of push_through have passed,
+    with no block in the gap; the expert then goes
     back to the button. `reset_options` go to env.reset. `lead_in(env, obs)` drives the env
     first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
     drop the episode: a learned policy there gives DAgger-style corrections from the states
@@ -284,7 +286,7 @@ def demonstration(
         if pixels:
             columns[CAMERA_KEY].append(obs["pixels"])
 
-    aligning = 0
+    transiting = 0
     while True:
         action = expert.act(obs)
         skill = expert.skill
@@ -296,9 +298,9 @@ def demonstration(
             break
         if truncated:
             return None
-        aligning += skill.startswith("align_")
-        if (close_barrier_early_after is not None and aligning >= close_barrier_early_after
-                and skill.startswith("align_") and not u.world.through(skill[-1])
+        transiting += skill.startswith("push_through_")
+        if (close_barrier_early_after is not None and transiting >= close_barrier_early_after
+                and skill.startswith("push_through_")
                 and u.perturb("close_barrier")[0]):
             close_barrier_early_after = None
             obs, info = u.observe()
