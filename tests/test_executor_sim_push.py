@@ -153,14 +153,12 @@ def test_a_novel_goal_aligns_only_the_l(problem):
     sim, handles, executor = make(problem, seed=1)
     assert executor.set_goal("(aligned l)") == ["(open_barrier)", "(push_through l)",
                                                 "(align l)"]
-    events = run(sim, executor)
+    run(sim, executor)
     assert executor.status is PlanState.SUCCEEDED, executor.message
     assert handles["align_t"].starts == 0 and handles["push_through_t"].starts == 0
-    # The only replans: pushed toward its goal, the L just through turns a corner back over the
-    # barrier's far face (seed 1: twice), and push_through_l runs again.
-    violations = [e for e in events if e.kind is EventKind.VIOLATION]
-    assert len(violations) == executor.replans <= 3
-    assert all("needs (through l)" in e.message for e in violations)
+    # Without the aligner's far-face guard the L, just through, turned a corner back over the
+    # barrier here (seed 1: two replans to push_through_l).
+    assert executor.replans == 0
     assert sim.oracle()["(aligned l)"]
 
 

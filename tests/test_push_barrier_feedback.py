@@ -5,6 +5,7 @@ nothing else, and its task rules follow the scene (button, pending blocks)."""
 import gymnasium as gym
 import numpy as np
 import pytest
+import shapely
 from sim_bridge.envs.push_barrier import PushBarrierEnv, through_start_options
 from sim_bridge.experts.push_barrier import PushBarrierExpert, PushBarrierExpertConfig
 from sim_bridge.experts.push_barrier_feedback import PushAlignerConfig, PushProfile
@@ -117,6 +118,33 @@ def test_the_task_rules_follow_the_scene(env):
     assert u.perturb("nudge t")[0]
     expert.act(None)
     assert expert.skill == "align_t" and not expert.done  # knocked off its goal: pending again
+    # A barrier closed behind the first block (the T through, the L not) waits for the T.
+    env.reset(seed=0, options={"through": ["t"], "barrier_open": False})
+    expert.reset(env, order=["t", "l"])
+    expert.act(None)
+    assert expert.skill == "align_t"
+    expert.reset(env, order=["l", "t"])
+    expert.act(None)
+    assert expert.skill == "open_barrier"  # the L first: it has to pass
+
+
+def test_a_block_through_is_kept_clear_of_the_far_face(env):
+    """Pushes that would carry a corner of a through block back over the barrier's far face
+    count as pressing into an obstacle (they would undo `(through b)`); a block in front of
+    the open gap may pass it."""
+    u = env.unwrapped
+    env.reset(seed=20_000, options=through_start_options("t", 20_000))
+    expert = PushBarrierExpert()
+    expert.reset(env, order=["t", "l"])
+    aligner, world, lay = expert.aligner, u.world, u.layout
+    assert world.through("t")
+    gap_middle = (lay.barrier_x[1] - 1.0, sum(lay.gap_y) / 2)
+    static = aligner._blocking(world, "t")[0]
+    assert static.contains(shapely.Point(gap_middle))  # behind the far face: an obstacle
+    env.reset(seed=20_000, options={"barrier_open": True})
+    expert.reset(env, order=["t", "l"])  # a reset builds a new world
+    assert not u.world.through("t")
+    assert not expert.aligner._blocking(u.world, "t")[0].contains(shapely.Point(gap_middle))
 
 
 def test_configs_are_validated():

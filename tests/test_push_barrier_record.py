@@ -73,11 +73,14 @@ def test_dense_predicates_and_skill_labels(dataset):
         assert (skill[:opened] == SKILLS.index("open_barrier")).all()
         shown = [SKILLS[i] for i in dict.fromkeys(skill[opened:].tolist())]
         assert sorted(shown) == ["align_l", "align_t", "push_through_l", "push_through_t"]
-        for name in shown:  # each block: through, then aligned, before the other's turn
-            frames = np.flatnonzero(skill[:-1] == SKILLS.index(name))  # the last repeats one
-            assert np.all(np.diff(frames) == 1), name  # one unbroken run
-            effect = {"push_through_t": 1, "push_through_l": 2, "align_t": 3, "align_l": 4}[name]
-            assert not pred[frames, effect].any() and pred[frames[-1] + 1, effect] == 1.0
+        for k in range(opened, len(skill) - 1):  # the last frame repeats the one before
+            kind, block = SKILLS[skill[k]].rsplit("_", 1)
+            through, aligned = 1 + "tl".index(block), 3 + "tl".index(block)
+            assert not pred[k, aligned]  # a block still to align
+            assert kind == ("align" if pred[k, through] else "push_through"), k
+        first_block = SKILLS[skill[opened]][-1]  # done before the other one starts
+        other_starts = int(np.argmax([SKILLS[i][-1] != first_block for i in skill[opened:]]))
+        assert pred[opened + other_starts, 3 + "tl".index(first_block)] == 1.0
 
 
 def test_video_frames_are_the_pixel_observations(dataset):

@@ -149,7 +149,10 @@ class PushAligner:
         gate = shapely.Polygon(rect(bx0, gy0, bx1, gy1))
         # What a pushed block must not run into, by whether the barrier is open.
         self.static = {True: barrier, False: shapely.union_all([barrier, gate])}
-        for geometry in self.static.values():
+        # A block through the barrier also keeps clear of its far face, so that it stays through.
+        self.static_through = shapely.union_all([walls, shapely.box(-lay.size, -lay.size, bx1,
+                                                                    2 * lay.size)])
+        for geometry in (*self.static.values(), self.static_through):
             shapely.prepare(geometry)
 
     # ---- the decision --------------------------------------------------------------------
@@ -269,9 +272,10 @@ class PushAligner:
 
     def _blocking(self, world, block) -> list[shapely.Geometry]:
         """What the pushed block must not run into: walls, barrier (gate if closed), the other
-        block."""
+        block; for a block through the barrier, everything left of the barrier's far face."""
         others = [world.block_polygon(b) for b in BLOCK_NAMES if b != block]
-        return [self.static[world.barrier_open], *others]
+        static = self.static_through if world.through(block) else self.static[world.barrier_open]
+        return [static, *others]
 
     def _overlap(self, world, block, pose, blocking) -> float:
         """px^2 of the block at `pose`, grown by collision_margin, inside what blocks it: a push
