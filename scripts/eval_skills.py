@@ -42,7 +42,7 @@ from pacts_core.planning.planner import Planner
 from pacts_ros.compose_eval import all_goals, goal_text
 from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
-from sim_bridge.envs.push_barrier import transit_start_options, through_start_options
+from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from tqdm import tqdm
 

@@ -1,11 +1,12 @@
 """`pacts compose-eval`: zero-shot composition over the ROS graph, with and without perturbations.
 
 Every non-empty subset of the env's objects is a goal (no demonstration handles a subset
-alone: cubes packed, robosuite objects in their bins, PushBarrier blocks aligned); each runs through /planner/set_goal on
-one running stack, the simulator and the planner's symbolic state reset between goals. With
-perturbations, the first goal object taken as done is undone again (`unpack <cube>`,
-`knock <object>`; with a single-object goal the planner usually ends first; PushBarrier closes
-the barrier once a goal block is through; the report counts the perturbations that landed).
+alone: cubes packed, robosuite objects in their bins, PushBarrier blocks aligned); each runs
+through /planner/set_goal on one running stack, the simulator and the planner's symbolic
+state reset between goals. With perturbations, the first goal object taken as done is undone
+again (`unpack <cube>`, `knock <object>`; with a single-object goal the planner usually ends
+first; PushBarrier closes the barrier once a goal block is through; the report counts the
+perturbations that landed).
 """
 
 import argparse
@@ -19,14 +20,15 @@ import numpy as np
 from tqdm import tqdm
 
 # env -> its objects, the atom a goal asks for of each, the perturbation that undoes it, and
-# the seconds a four-object goal with one perturbation needs on a loaded machine; `trigger`
-# (default: the goal atom) is the atom whose truth sends the perturbation, `flips` (default:
-# the goal atom) the one it makes false.
+# the seconds a four-object goal with one perturbation needs on a loaded machine; `trigger` is
+# the atom whose truth sends the perturbation, `flips` the one it makes false.
 TASKS = {
     "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
-                         undo="unpack {}", title="cube packing", timeout_s=90.0),
+                         undo="unpack {}", trigger="(packed {})", flips="(packed {})",
+                         title="cube packing", timeout_s=90.0),
     "robosuite_pick_place": dict(objects=("milk", "bread", "cereal", "can"), atom="(in_bin {})",
-                                 undo="knock {}", title="robosuite PickPlace, Panda arm",
+                                 undo="knock {}", trigger="(in_bin {})", flips="(in_bin {})",
+                                 title="robosuite PickPlace, Panda arm",
                                  timeout_s=240.0),
     "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", undo="close_barrier",
                          trigger="(through {})", flips="(barrier_open)",
@@ -53,7 +55,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     client.call(client.reset_state_client, Trigger.Request())
     time.sleep(0.3)  # one oracle reading of the fresh scene
     atom, undo = TASKS[env]["atom"], TASKS[env]["undo"]
-    trigger, flips = TASKS[env].get("trigger", atom), TASKS[env].get("flips", atom)
+    trigger, flips = TASKS[env]["trigger"], TASKS[env]["flips"]
     run = client.set_goal(goal_text(colors, env))
     perturbed_atom, pending = None, perturb
     deadline = time.monotonic() + timeout
@@ -116,8 +118,8 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
         f"(sim_bridge_node, the skill nodes, planner_node); {len(rows)} goals in "
         f"{wall_s / 60:.1f} min. Success = the planner reports SUCCEEDED and the simulator's "
         f"oracle agrees that every goal atom {task['atom'].format('o')} holds; the perturbation "
-        f"is `{task['undo'].format('o')}`, sent once {task.get('trigger', task['atom']).format('o')} "
-        "holds for a goal object.",
+        f"is `{task['undo'].format('o')}`, sent once {task['trigger'].format('o')} holds for a "
+        "goal object.",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "
@@ -197,7 +199,8 @@ def register(subparsers) -> None:
                         help="folder for report.md, results.json and the stack's logs")
     parser.add_argument("--env", choices=sorted(TASKS), default="cube_packing",
                         help="the stack to compose (its launch file and objects)")
-    parser.add_argument("--seeds", type=int, default=1, help="repetitions of the goals (15 for four objects)")
+    parser.add_argument("--seeds", type=int, default=1,
+                        help="repetitions of the goals (15 for four objects)")
     parser.add_argument("--seed", type=int, default=0, help="seeds the perturbation choices")
     parser.add_argument("--perturb", choices=["no", "yes", "both"], default="both",
                         help="undo the first goal object taken as done: never, always, or both")

@@ -190,8 +190,8 @@ def record_push_barrier(
     barrier. `close_barrier_early`: the fraction in which it is closed in front of a block
     being pushed through, 5-60 steps into that push_through (drawn from the seed too); the
     expert goes back to the button, so the toolkit cuts an interrupted push_through attempt and
-    a second open_barrier segment from the episode. `start`: "scene" (the task from its start) or "through"
-    (alignment demonstrations: a block just through the open gap, the other placed as
+    a second open_barrier segment from the episode. `start`: "scene" (the task from its start)
+    or "through" (alignment demonstrations: a block just through the open gap, the other placed as
     `through_start_options` draws it, the episode ending once the block is aligned; cheap data
     for the hard phase). `env_kwargs` go to gym.make."""
     for name, value in (("close_barrier_late", close_barrier_late),
