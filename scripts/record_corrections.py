@@ -3,12 +3,13 @@
 From the skill's evaluation starts (push_through_<b>: `transit_start_options`, barrier open, the
 other block aligned with probability 1/2; align_<b>: `through_start_options`, the block just
 past the gap) the learned skill runs for a random number of steps, unrecorded; then the
-scripted expert takes over from wherever the skill left the scene and finishes the task. Only
+scripted expert takes over from wherever the skill left the scene and finishes the skill. Only
 the expert's frames are written, as monolithic demonstrations (a LeRobot v3 dataset) that
 `pacts segment` cuts like any other: the skill's segments then start from states the learned
 skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
-gap), which is what DAgger adds to behaviour cloning. Attempts where the skill already reached
-its effect, or the expert fails, are skipped.
+gap), which is what DAgger adds to behaviour cloning. An episode ends the step the skill's
+effect holds (the block through, or aligned). Attempts where the skill already reached its
+effect, or the expert fails, are skipped.
 
     .venv/bin/python -P scripts/record_corrections.py models/push_barrier/align_t \
         --out runs/corrections --episodes 150 --seed 30000
@@ -91,6 +92,7 @@ def main() -> int:
             env, PushBarrierExpert(seed=s), seed=s, order=order,
             reset_options=starts(block, s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
+            **({"until_aligned": block} if kind == "align" else {"until_through": block}),
         ),
         env_kwargs={"max_episode_steps": EPISODE_STEPS},
         attempts_per_episode=ATTEMPTS_PER_EPISODE,

@@ -5,13 +5,14 @@
 # Whole-scene demonstrations close the barrier late in half the episodes (both blocks through)
 # and in front of the block in transit in half (the expert presses the button again), so the
 # skills see a closed barrier and their beliefs can follow it; alignment demonstrations from
-# `through` starts add the hard phase cheaply (docs/push_barrier.md).
+# `through` starts add the hard phase cheaply, transit demonstrations from `transit` starts (the
+# transit skills' evaluation starts) the transit phase (docs/push_barrier.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 W=${1:-runs/push_barrier}
 ALIGN_STEPS=${2:-14000}
-TRANSIT_STEPS=${3:-6000}
+TRANSIT_STEPS=${3:-60000}
 OPEN_STEPS=${4:-1500}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
@@ -19,7 +20,9 @@ P=.venv/bin/pacts
   --recorder-arg close_barrier_late=0.5 --recorder-arg close_barrier_early=0.5
 [ -d "$W/through" ] || $P record-demos --env push_barrier --out "$W/through" --episodes 1000 \
   --seed 50000 --recorder-arg start=through
-for d in demos through; do  # a demo ends the step its last block is aligned
+[ -d "$W/transit" ] || $P record-demos --env push_barrier --out "$W/transit" --episodes 2400 \
+  --seed 60000 --recorder-arg start=transit
+for d in demos through transit; do  # a demo ends the step its last block is aligned
   [ -d "$W/${d}_skills" ] || $P segment "$W/$d" --pddl pddl/push_barrier \
     --from-oracle observation.predicates --output-dir "$W/${d}_skills" --min-hold 1
 done
@@ -34,8 +37,8 @@ train() {  # skill config steps dataset
 }
 train open_barrier skill.yaml "$OPEN_STEPS" "$W/demos_skills/open_barrier"
 for b in t l; do
-  train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "$W/demos_skills/push_through_$b" \
-    "$(frame $b)"
+  train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" \
+    "[$W/transit_skills/push_through_$b, $W/demos_skills/push_through_$b]" "$(frame $b)"
   train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
     "[$W/through_skills/align_$b, $W/demos_skills/align_$b]" "$(frame $b)"
 done

@@ -188,17 +188,23 @@ def test_a_lead_in_hands_its_last_state_to_the_expert_unrecorded():
                          lead_in=lambda env, obs: None) is None
 
 
+def block_episodes(root):
+    """(predicate names, labels [T, J], skill_index [T], block) of each episode of a one-block
+    dataset (a `through` or `transit` start), the block read off its first skill's name."""
+    ds = LeRobotDataset(root)
+    names = ds.features["observation.predicates"]["names"]
+    for episode in range(ds.num_episodes):
+        frames = ds.episode(episode)
+        skills = frames["skill_index"][:, 0]
+        yield names, frames["observation.predicates"], skills, SKILLS[skills[0]][-1]
+
+
 def test_through_starts_record_alignment_demonstrations(tmp_path):
     """start=through: each episode starts with one block just past the open gap and ends the
     step it is aligned; the toolkit cuts the whole episode as that block's align segment."""
     root = record_push_barrier(tmp_path / "through", episodes=3, seed=50_000, camera=False,
                                start="through")
-    ds = LeRobotDataset(root)
-    names = ds.features["observation.predicates"]["names"]
-    for episode in range(ds.num_episodes):
-        frames = ds.episode(episode)
-        labels, skills = frames["observation.predicates"], frames["skill_index"][:, 0]
-        block = SKILLS[skills[0]][-1]
+    for names, labels, skills, block in block_episodes(root):
         through, aligned = names.index(f"(through {block})"), names.index(f"(aligned {block})")
         assert labels[0, names.index("(barrier_open)")] == 1 and labels[0, through] == 1
         assert labels[0, aligned] == 0 and labels[-1, aligned] == 1
@@ -206,6 +212,19 @@ def test_through_starts_record_alignment_demonstrations(tmp_path):
         assert set(skills) == {SKILLS.index(f"align_{block}")}
     with pytest.raises(ValueError, match="start must be one of"):
         record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, start="gap")
+
+
+def test_transit_starts_record_transit_demonstrations(tmp_path):
+    """start=transit: each episode starts where the transit skill's evaluation starts (the
+    barrier open, the block on the start side) and ends the step the block is through; the
+    toolkit cuts the whole episode as that block's push_through segment."""
+    root = record_push_barrier(tmp_path / "transit", episodes=3, seed=60_000, camera=False,
+                               start="transit")
+    for names, labels, skills, block in block_episodes(root):
+        through = names.index(f"(through {block})")
+        assert labels[0, names.index("(barrier_open)")] == 1
+        assert labels[:-1, through].sum() == 0 and labels[-1, through] == 1
+        assert set(skills) == {SKILLS.index(f"push_through_{block}")}
 
 
 # The checks of lerobot-doctor that read the format; the others judge the data's quality for

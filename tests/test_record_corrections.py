@@ -35,8 +35,10 @@ def test_corrections_start_from_the_lead_ins_state(tmp_path):
     reset_state, _ = env.reset(seed=30001, options=through_start_options("t", 30001))
     first = episode["observation.state"][0]
     assert np.linalg.norm(first[:2] - reset_state[:2]) > 5.0  # 24 steps of the skill moved it
-    assert episode["skill_index"].reshape(-1)[0] == SKILLS.index("align_t")
-    assert episode["observation.predicates"][-1].all()
+    assert set(episode["skill_index"].reshape(-1)) == {SKILLS.index("align_t")}
+    labels = episode["observation.predicates"]
+    aligned = ds.features["observation.predicates"]["names"].index("(aligned t)")
+    assert labels[-1, aligned] == 1 and labels[:-1, aligned].sum() == 0  # ends once aligned
 
 
 def test_open_barrier_is_refused(tmp_path):

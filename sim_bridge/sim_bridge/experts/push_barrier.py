@@ -18,13 +18,13 @@ import numpy as np
 import shapely
 import shapely.ops
 
-from sim_bridge.envs.push_barrier import through_start_options
+from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demos
 from sim_bridge.experts.push_barrier_feedback import PushAligner, PushAlignerConfig, PushProfile
 
 SKILLS = ("open_barrier", "push_through_t", "push_through_l", "align_t", "align_l")
-STARTS = ("scene", "through")
+STARTS = ("scene", "through", "transit")
 TASK = "open the barrier and align both blocks"
 
 
@@ -193,7 +193,9 @@ def record_push_barrier(
     a second open_barrier segment from the episode. `start`: "scene" (the task from its start)
     or "through" (alignment demonstrations: a block just through the open gap, the other placed as
     `through_start_options` draws it, the episode ending once the block is aligned; cheap data
-    for the hard phase). `env_kwargs` go to gym.make."""
+    for the hard phase) or "transit" (transit demonstrations from the skill evaluation's
+    `transit_start_options`: the barrier open, the episode ending once the block is through).
+    `env_kwargs` go to gym.make."""
     for name, value in (("close_barrier_late", close_barrier_late),
                         ("close_barrier_early", close_barrier_early)):
         if not 0.0 <= value <= 1.0:
@@ -209,18 +211,20 @@ def record_push_barrier(
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
             **_closings(s, close_barrier_late, close_barrier_early),
-            **(_through_start(s) if start == "through" else {"order": scene_order(s)}),
+            **(_block_start(start, s) if start != "scene" else {"order": scene_order(s)}),
         ),
         env_kwargs=env_kwargs,
     )
 
 
-def _through_start(seed: int) -> dict:
-    """Which block episode `seed` aligns from just through the gap, and how the other lies."""
+def _block_start(start: str, seed: int) -> dict:
+    """Which block episode `seed` of a "through" or "transit" start is about, how the scene
+    lies (the skill evaluation's start options) and when the episode ends."""
     block = BLOCK_NAMES[int(np.random.default_rng(seed + 7_777).integers(len(BLOCK_NAMES)))]
-    options = through_start_options(block, seed)
     others = [b for b in BLOCK_NAMES if b != block]
-    return {"reset_options": options, "order": [block, *others], "until_aligned": block}
+    options, until = ((through_start_options, "until_aligned") if start == "through"
+                      else (transit_start_options, "until_through"))
+    return {"reset_options": options(block, seed), "order": [block, *others], until: block}
 
 
 def scene_order(seed: int) -> list[str]:
@@ -249,6 +253,7 @@ def demonstration(
     reset_options: dict | None = None,
     lead_in: Callable | None = None,
     until_aligned: str | None = None,
+    until_through: str | None = None,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
@@ -262,7 +267,7 @@ def demonstration(
     first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
     drop the episode: a learned policy there gives DAgger-style corrections from the states
     that policy reaches. `until_aligned`: end the episode (a success) once that block is
-    aligned, whatever the other's state."""
+    aligned, whatever the other's state; `until_through`, once that block is through."""
     obs, info = env.reset(seed=seed, options=reset_options)
     if lead_in is not None:
         handed_over = lead_in(env, obs)
@@ -292,8 +297,10 @@ def demonstration(
         skill = expert.skill
         add(action, skill)
         obs, _, terminated, truncated, info = env.step(action)
-        if terminated or (until_aligned is not None and u.world.coverage(until_aligned)
-                          >= u.layout.success_coverage):
+        if (terminated
+                or (until_aligned is not None
+                    and u.world.coverage(until_aligned) >= u.layout.success_coverage)
+                or (until_through is not None and u.world.through(until_through))):
             add(action, skill)
             break
         if truncated:
