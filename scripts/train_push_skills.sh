@@ -6,7 +6,9 @@
 # and in front of the block in transit in half (the expert presses the button again), so the
 # skills see a closed barrier and their beliefs can follow it; alignment demonstrations from
 # `through` starts add the hard phase cheaply, transit demonstrations from `transit` starts (the
-# transit skills' evaluation starts) the transit phase (docs/push_barrier.md).
+# transit skills' evaluation starts) the transit phase (docs/push_barrier.md). Each transit skill
+# then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
+# 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -30,15 +32,26 @@ frame() {  # the goal frame of block $1 (PushBarrierLayout.goal_poses)
   local y=120.0; [ "$1" = l ] && y=400.0
   echo "representation={action: {kind: delta, reference: [agent_x, agent_y]}, observation: [{kind: goal_frame, block: $1, goal: [400.0, $y, 0.0]}]}"
 }
-train() {  # skill config steps dataset
+train() {  # skill config steps dataset [--set overrides]
   $P train --config "configs/push_barrier/$2" --set dataset="$4" output="$W/runs/$1" skill="$1" \
     train.steps="$3" "${@:5}"
   $P export "$W/runs/$1/last" "models/push_barrier/$1"
 }
+correct() {  # skill config checkpoint dataset frame: one DAgger round, then a fine-tune
+  [ -d "$W/corr_$1" ] || .venv/bin/python -P scripts/record_corrections.py "$3" \
+    --out "$W/corr_$1" --episodes 400 --seed 30000 --lead-in 20 300
+  [ -d "$W/corr_$1_skills" ] || $P segment "$W/corr_$1" --pddl pddl/push_barrier \
+    --from-oracle observation.predicates --output-dir "$W/corr_$1_skills" --min-hold 1
+  $P train --config "configs/push_barrier/$2" --set dataset="[$4, $W/corr_$1_skills/$1]" \
+    output="$W/runs/$1_dagger" skill="$1" train.steps=10000 train.lr=3e-4 init="$W/runs/$1/last" "$5"
+  $P export "$W/runs/$1_dagger/last" "models/push_barrier/$1"
+}
 train open_barrier skill.yaml "$OPEN_STEPS" "$W/demos_skills/open_barrier"
 for b in t l; do
-  train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" \
-    "[$W/transit_skills/push_through_$b, $W/demos_skills/push_through_$b]" "$(frame $b)"
+  data="$W/transit_skills/push_through_$b, $W/demos_skills/push_through_$b"
+  train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
+  correct "push_through_$b" transit_skill_mlp.yaml \
+    "$W/runs/push_through_$b/checkpoints/step_0030000" "$data" "$(frame $b)"
   train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
     "[$W/through_skills/align_$b, $W/demos_skills/align_$b]" "$(frame $b)"
 done
