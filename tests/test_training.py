@@ -300,3 +300,15 @@ def test_train_device_is_checked_and_auto_picks_what_is_there():
     )
     with pytest.raises(ValueError, match="cpu, cuda or auto"):
         TrainConfig(device="tpu")
+
+
+def test_set_reads_exponents_without_a_dot_as_numbers_and_names_a_wrong_type():
+    from pacts_core.training.cli import load_run_config
+
+    run = load_run_config(None, ["dataset=d", "output=o", "train={lr: 3e-4, steps: 10}"])
+    assert run.train.lr == 3e-4
+    assert load_run_config(None, ["dataset=d", "output=o", "train.lr=1E-3"]).train.lr == 1e-3
+    with pytest.raises(ValueError, match=r"TrainConfig.lr must be a number, got 'fast'"):
+        load_run_config(None, ["dataset=d", "output=o", "train.lr=fast"])
+    with pytest.raises(ValueError, match=r"TrainConfig.steps must be an integer, got 1.5"):
+        load_run_config(None, ["dataset=d", "output=o", "train.steps=1.5"])

@@ -1,12 +1,23 @@
 """`pacts train --config run.yaml [--set train.steps=500 ...] [--resume]` and `pacts export`."""
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
 import yaml
 
 from pacts_core.training.config import RunConfig
+
+
+class ConfigLoader(yaml.SafeLoader):
+    """PyYAML reads YAML 1.1, where `3e-4` (no dot) is a string; YAML 1.2 and users read a float."""
+
+
+ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+$"),
+    list("-+.0123456789"),
+)
 
 
 def apply_overrides(data: dict, overrides: list[str]) -> dict:
@@ -21,14 +32,14 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise ValueError(f"override {key!r}: {part!r} is not a mapping")
-        node[parts[-1]] = yaml.safe_load(raw)
+        node[parts[-1]] = yaml.load(raw, Loader=ConfigLoader)
     return data
 
 
 def load_run_config(path: str | None, overrides: list[str]) -> RunConfig:
     data = {}
     if path is not None:
-        data = yaml.safe_load(Path(path).read_text()) or {}
+        data = yaml.load(Path(path).read_text(), Loader=ConfigLoader) or {}
         if not isinstance(data, dict):
             raise ValueError(f"{path}: a run config must be a mapping")
     data = apply_overrides(data, overrides)

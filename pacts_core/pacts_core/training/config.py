@@ -6,6 +6,12 @@ from typing import Any
 from pacts_core.models.configs import APPROACHES
 
 
+def require_type(config, name: str, kinds, what: str) -> None:
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        raise ValueError(f"{type(config).__name__}.{name} must be {what}, got {value!r}")
+
+
 @dataclass
 class TrainConfig:
     """How to optimise."""
@@ -35,6 +41,10 @@ class TrainConfig:
 
     def __post_init__(self):
         self.betas = tuple(self.betas)
+        for name in ("steps", "batch_size", "checkpoint_every", "warmup_steps"):
+            require_type(self, name, int, "an integer")
+        for name in ("lr", "weight_decay", "grad_clip", "ema_decay"):
+            require_type(self, name, (int, float), "a number")
         for name in ("steps", "batch_size", "checkpoint_every"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"TrainConfig.{name} must be > 0, got {getattr(self, name)}")
