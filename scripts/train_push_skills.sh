@@ -9,6 +9,8 @@
 # transit skills' evaluation starts) the transit phase (docs/push_barrier.md). Each transit skill
 # then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
 # 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
+# The shipped align skills are older (the queued expert); this recipe's align_t/align_l align
+# 0-2 of 40 validation starts at any step count tried, the shipped ones 3-4 (MODEL_CARD.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
