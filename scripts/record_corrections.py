@@ -92,7 +92,7 @@ def main() -> int:
             env, PushBarrierExpert(seed=s), seed=s, order=order,
             reset_options=starts(block, s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
-            **({"until_aligned": block} if kind == "align" else {"until_through": block}),
+            until=effect,
         ),
         env_kwargs={"max_episode_steps": EPISODE_STEPS},
         attempts_per_episode=ATTEMPTS_PER_EPISODE,

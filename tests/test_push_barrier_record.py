@@ -252,3 +252,9 @@ def test_lerobot_doctor_reads_the_recording_and_its_segments_as_valid_v3(dataset
         verdicts = doctor(skills_dir / skill)
         assert {name: verdicts[name] for name in FORMAT_CHECKS} == dict.fromkeys(
             FORMAT_CHECKS, "PASS"), skill
+
+
+def test_an_unknown_until_atom_is_refused_by_name():
+    env = gym.make("PACTS/PushBarrier-v0")
+    with pytest.raises(ValueError, match=r"unknown atom '\(aligned x\)'"):
+        demonstration(env, PushBarrierExpert(seed=SEED), seed=SEED, until="(aligned x)")

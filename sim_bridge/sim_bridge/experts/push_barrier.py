@@ -222,9 +222,9 @@ def _block_start(start: str, seed: int) -> dict:
     lies (the skill evaluation's start options) and when the episode ends."""
     block = BLOCK_NAMES[int(np.random.default_rng(seed + 7_777).integers(len(BLOCK_NAMES)))]
     others = [b for b in BLOCK_NAMES if b != block]
-    options, until = ((through_start_options, "until_aligned") if start == "through"
-                      else (transit_start_options, "until_through"))
-    return {"reset_options": options(block, seed), "order": [block, *others], until: block}
+    options, until = ((through_start_options, f"(aligned {block})") if start == "through"
+                      else (transit_start_options, f"(through {block})"))
+    return {"reset_options": options(block, seed), "order": [block, *others], "until": until}
 
 
 def scene_order(seed: int) -> list[str]:
@@ -252,8 +252,7 @@ def demonstration(
     close_barrier_early_after: int | None = None,
     reset_options: dict | None = None,
     lead_in: Callable | None = None,
-    until_aligned: str | None = None,
-    until_through: str | None = None,
+    until: str | None = None,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
@@ -266,15 +265,18 @@ def demonstration(
     back to the button. `reset_options` go to env.reset. `lead_in(env, obs)` drives the env
     first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
     drop the episode: a learned policy there gives DAgger-style corrections from the states
-    that policy reaches. `until_aligned`: end the episode (a success) once that block is
-    aligned, whatever the other's state; `until_through`, once that block is through."""
+    that policy reaches. `until`: an atom of the oracle, e.g. "(aligned t)": end the
+    episode (a success) once it holds, whatever the rest of the scene."""
+    u = env.unwrapped
+    if until is not None and until not in u.predicate_names:
+        raise ValueError(f"until: unknown atom {until!r}; known: {list(u.predicate_names)}")
+    until_index = None if until is None else list(u.predicate_names).index(until)
     obs, info = env.reset(seed=seed, options=reset_options)
     if lead_in is not None:
         handed_over = lead_in(env, obs)
         if handed_over is None:
             return None
         obs, info = handed_over
-    u = env.unwrapped
     expert.reset(env, order=order)
     pixels = isinstance(obs, dict)
     columns: dict[str, list] = {
@@ -297,10 +299,7 @@ def demonstration(
         skill = expert.skill
         add(action, skill)
         obs, _, terminated, truncated, info = env.step(action)
-        if (terminated
-                or (until_aligned is not None
-                    and u.world.coverage(until_aligned) >= u.layout.success_coverage)
-                or (until_through is not None and u.world.through(until_through))):
+        if terminated or (until_index is not None and info["predicates"][until_index]):
             add(action, skill)
             break
         if truncated:
