@@ -13,17 +13,21 @@ regressor: a small deterministic MLP on 2 frames of observation.state predicts t
   next action (as an offset from the agent; also its next 8 actions, as a chunked policy
   does), trained on the frames of expert episodes from `through` starts and scored on the
   near-goal frames of held-out ones.
-closed_loop: per block, that regressor (next action, on 1 frame and on 2) is run in closed loop
-  from held-out `through` starts, deciding every step, as a learned skill would be; reported:
-  aligned, best coverage, and the episodes that end stalled (the agent moved < 1 px in its last
-  STALL_STEPS steps: the regressor sits where it averages two of the expert's choices to 0).
+closed_loop: per block, that regressor (next action, on 1 frame and on 2, of the width and fit
+  steps asked for) is run in closed loop from held-out `through` starts, deciding every step, as
+  a learned skill would be; reported: aligned, best coverage, and the episodes that end stalled
+  (the agent moved < 1 px in its last STALL_STEPS steps: the regressor sits where it averages
+  two of the expert's choices to 0).
 
-Each run replaces the entries of the gates it ran for its expert in the JSON, and rewrites the
-Markdown report from it.
+Each run replaces the entries of the gates it ran for its expert in the JSON (closed_loop: the
+rows of the same block, frames, width and fit steps, so runs of other sizes stay beside them),
+and rewrites the Markdown report from it.
 
     .venv/bin/python -P scripts/gate_expert.py --expert feedback
     .venv/bin/python -P scripts/gate_expert.py --expert queued --through-starts 10 \
         --scenes 5 --spread-episodes 6 --train-episodes 200
+    .venv/bin/python -P scripts/gate_expert.py --gates closed_loop --closed-loop-frames 1 \
+        --regressor-width 512 --regressor-steps 60000 --closed-loop-starts 40
 """
 
 import argparse
@@ -186,12 +190,16 @@ def gate_closed_loop(expert_cls, args) -> dict:
             if run.success:
                 train.append(run)
         x, y, _ = two_frames(train, 1)
-        for frames in (1, 2):
+        for frames in args.closed_loop_frames:
+            start = time.perf_counter()
             inputs = x if frames == 2 else np.ascontiguousarray(x[:, x.shape[1] // 2:])
-            model = fit_mlp(inputs, y, args.regressor_steps)
+            model = fit_mlp(inputs, y, args.regressor_steps, args.regressor_width)
             runs = [closed_loop(env, model, block, seed, frames) for seed in
                     range(args.test_seed, args.test_seed + args.closed_loop_starts)]
-            result[f"{block}_{frames}_frames"] = {
+            key = f"{block}_{frames}_frames_w{args.regressor_width}_s{args.regressor_steps}"
+            result[key] = {
+                "block": block, "frames": frames, "width": args.regressor_width,
+                "fit_steps": args.regressor_steps, "seconds": time.perf_counter() - start,
                 "train_episodes": len(train), "starts": len(runs),
                 "aligned": sum(r["aligned"] for r in runs),
                 "stalled": sum(r["stalled"] for r in runs),
@@ -218,6 +226,13 @@ def closed_loop(env, model, block: str, seed: int, frames: int) -> dict:
     recent = np.array(agent[-STALL_STEPS:])
     stalled = held < HOLD_STEPS and np.linalg.norm(recent - recent[-1], axis=1).max() < 1.0
     return {"aligned": held >= HOLD_STEPS, "best": best, "stalled": bool(stalled)}
+
+
+def merge_rows(previous: dict | None, rows: dict, command: str) -> dict:
+    """The closed_loop entry: `rows` (each marked with `command`) replace the previous rows of
+    the same key (block, frames, width, fit steps); rows of other sizes stay."""
+    kept = (previous or {}).get("rows", {})
+    return {"rows": kept | {key: row | {"command": command} for key, row in rows.items()}}
 
 
 def step_errors(predicted: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -281,7 +296,9 @@ GATES = {"fresh": gate_fresh, "spread": gate_spread, "regressor": gate_regressor
 
 
 def write_report(results: dict, out: Path) -> None:
-    commands = dict.fromkeys(g["command"] for entry in results.values() for g in entry.values())
+    commands = dict.fromkeys(command for entry in results.values() for g in entry.values()
+                             for command in ([r["command"] for r in g["rows"].values()]
+                                             if "rows" in g else [g["command"]]))
     lines = ["# PushBarrier expert: imitability gates", "",
              "Produced by (each run replaces the gates it ran for its expert):", ""]
     lines += [f"    {command}" for command in commands]
@@ -339,19 +356,18 @@ def write_report(results: dict, out: Path) -> None:
             lines.append("")
         loop = entry.get("closed_loop")
         if loop:
-            lines += [f"The next-action regressor in closed loop ({loop['seconds']:.0f} s; not a "
+            lines += ["The next-action regressor in closed loop (not a "
                       "target of the issue, a check of what the gates above predict), from "
                       f"held-out `through` starts, deciding every step, {ALIGN_STEPS} steps:", "",
-                      "| block, input | trained on | aligned | stalled | best coverage, median "
-                      "| mean |", "|---|---|---|---|---|---|"]
-            for key, row in loop.items():
-                if not isinstance(row, dict):
-                    continue
-                block, frames = key.split("_")[:2]
-                lines.append(f"| {block.upper()}, {frames} frame(s) | {row['train_episodes']} "
+                      "| block, input | MLP width | fit steps | trained on | aligned | stalled "
+                      "| best coverage, median | mean | time |",
+                      "|---|---|---|---|---|---|---|---|---|"]
+            for row in loop["rows"].values():
+                lines.append(f"| {row['block'].upper()}, {row['frames']} frame(s) | "
+                             f"{row['width']} | {row['fit_steps']} | {row['train_episodes']} "
                              f"episodes | {row['aligned']}/{row['starts']} | {row['stalled']} | "
                              f"{row['best_coverage_median']:.2f} | "
-                             f"{row['best_coverage_mean']:.2f} |")
+                             f"{row['best_coverage_mean']:.2f} | {row['seconds']:.0f} s |")
             lines.append("")
     out.with_suffix(".md").write_text("\n".join(lines))
 
@@ -381,6 +397,9 @@ def main() -> int:
     parser.add_argument("--test-episodes", type=int, default=40)
     parser.add_argument("--regressor-steps", type=int, default=40_000)
     parser.add_argument("--closed-loop-starts", type=int, default=20, help="per block")
+    parser.add_argument("--closed-loop-frames", type=int, nargs="+", choices=(1, 2),
+                        default=[1, 2], help="observation frames the closed-loop regressor sees")
+    parser.add_argument("--regressor-width", type=int, default=256, help="hidden units per layer")
     parser.add_argument("--out", type=Path, default=OUT, help="report path without suffix")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -390,8 +409,10 @@ def main() -> int:
     entry = results.setdefault(args.expert, {})
     for gate in args.gates:
         start = time.perf_counter()
-        entry[gate] = GATES[gate](EXPERTS[args.expert], args)
-        entry[gate] |= {"command": command, "seconds": time.perf_counter() - start}
+        result = GATES[gate](EXPERTS[args.expert], args)
+        if gate == "closed_loop":
+            result = merge_rows(entry.get(gate), result, command)
+        entry[gate] = result | {"command": command, "seconds": time.perf_counter() - start}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=2) + "\n")
     write_report(results, args.out)

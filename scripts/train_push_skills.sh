@@ -9,20 +9,21 @@
 # transit skills' evaluation starts) the transit phase (docs/push_barrier.md). Each transit skill
 # then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
 # 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
-# The shipped align skills are older (the queued expert); this recipe's align_t/align_l align
-# 0-2 of 40 validation starts at any step count tried, the shipped ones 3-4 (MODEL_CARD.md).
+# align_t is this recipe's (PACTS with beliefs_follow_actions, 20 000 steps; 10 of 40
+# validation starts); the shipped align_l is older (the queued expert, 4 of 40), so this
+# recipe's align_l, not yet measured with beliefs_follow_actions, goes into $W/models/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 W=${1:-runs/push_barrier}
-ALIGN_STEPS=${2:-14000}
+ALIGN_STEPS=${2:-20000}
 TRANSIT_STEPS=${3:-60000}
 OPEN_STEPS=${4:-1500}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
 [ -d "$W/demos" ] || $P record-demos --env push_barrier --out "$W/demos" --episodes 300 --seed 2000 \
   --recorder-arg close_barrier_late=0.5 --recorder-arg close_barrier_early=0.5
-[ -d "$W/through" ] || $P record-demos --env push_barrier --out "$W/through" --episodes 1000 \
+[ -d "$W/through" ] || $P record-demos --env push_barrier --out "$W/through" --episodes 2000 \
   --seed 50000 --recorder-arg start=through
 [ -d "$W/transit" ] || $P record-demos --env push_barrier --out "$W/transit" --episodes 2400 \
   --seed 60000 --recorder-arg start=transit
@@ -34,10 +35,10 @@ frame() {  # the goal frame of block $1 (PushBarrierLayout.goal_poses)
   local y=120.0; [ "$1" = l ] && y=400.0
   echo "representation={action: {kind: delta, reference: [agent_x, agent_y]}, observation: [{kind: goal_frame, block: $1, goal: [400.0, $y, 0.0]}]}"
 }
-train() {  # skill config steps dataset [--set overrides]
+train() {  # skill config steps dataset [--set overrides]; exports into $EXPORT_TO
   $P train --config "configs/push_barrier/$2" --set dataset="$4" output="$W/runs/$1" skill="$1" \
     train.steps="$3" "${@:5}"
-  $P export "$W/runs/$1/last" "models/push_barrier/$1"
+  $P export "$W/runs/$1/last" "${EXPORT_TO:-models/push_barrier}/$1"
 }
 correct() {  # skill config checkpoint dataset frame: one DAgger round, then a fine-tune
   [ -d "$W/corr_$1" ] || .venv/bin/python -P scripts/record_corrections.py "$3" \
@@ -54,6 +55,7 @@ for b in t l; do
   train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
   correct "push_through_$b" transit_skill_mlp.yaml \
     "$W/runs/push_through_$b/checkpoints/step_0030000" "$data" "$(frame $b)"
-  train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
+  to=models/push_barrier; [ "$b" = l ] && to="$W/models"
+  EXPORT_TO="$to" train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
     "[$W/through_skills/align_$b, $W/demos_skills/align_$b]" "$(frame $b)"
 done

@@ -52,6 +52,19 @@ def test_a_regressor_that_holds_still_is_counted_as_stalled():
     assert not moving["aligned"] and not moving["stalled"]
 
 
+def test_a_closed_loop_run_replaces_its_own_rows_and_keeps_other_sizes():
+    gates = script("gate_expert")
+    first = gates.merge_rows(None, {"t_1_frames_w256_s20000": {"aligned": 6},
+                                    "t_2_frames_w256_s20000": {"aligned": 1}}, "small")
+    second = gates.merge_rows(first, {"t_1_frames_w256_s20000": {"aligned": 8},
+                                      "t_1_frames_w512_s60000": {"aligned": 13}}, "large")
+    assert second["rows"] == {
+        "t_1_frames_w256_s20000": {"aligned": 8, "command": "large"},
+        "t_2_frames_w256_s20000": {"aligned": 1, "command": "small"},
+        "t_1_frames_w512_s60000": {"aligned": 13, "command": "large"},
+    }
+
+
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory):
     root = tmp_path_factory.mktemp("chunk") / "demos"

@@ -190,3 +190,33 @@ def test_a_sample_predicting_ddpm_denoises_to_what_its_network_predicts(sampler)
         clean.expand(2, 8, 3), atol=1e-2)
     with pytest.raises(ValueError, match="prediction_type must be 'epsilon' or 'sample'"):
         DDPMConfig(prediction_type="v_prediction")
+
+
+@pytest.mark.parametrize("backbone", BACKBONES)
+def test_beliefs_that_follow_actions_see_the_actions_and_the_actions_not_them(backbone):
+    """PactsConfig(beliefs_follow_actions=True): the action channels' output is that of a
+    backbone over the actions alone; the belief channels' output moves with the actions."""
+    torch.manual_seed(0)
+    config = PactsConfig(
+        horizon=8, action_dim=3, predicate_names=("(a)", "(b)"),
+        observation=ObservationConfig(state_dim=5, n_obs_steps=2, state_hidden_dims=(32,)),
+        backbone=backbone, objective=DDPMConfig(num_inference_steps=4),
+        beliefs_follow_actions=True,
+    )
+    policy = make_policy(config)
+    net, cond, t = policy.backbone, policy.encode(batch(2)), torch.tensor([5, 5])
+    y = torch.randn(2, 8, 5)
+    other_beliefs = torch.cat([y[..., :3], torch.randn(2, 8, 2)], dim=-1)
+    other_actions = torch.cat([torch.randn(2, 8, 3), y[..., 3:]], dim=-1)
+    with torch.no_grad():
+        out, out_b, out_a = net(y, t, cond), net(other_beliefs, t, cond), net(other_actions, t, cond)
+    assert torch.equal(out[..., :3], out_b[..., :3])  # actions never see the beliefs
+    assert not torch.allclose(out[..., 3:], out_a[..., 3:])  # beliefs follow the actions
+    loss, _ = policy.compute_loss(batch())
+    loss.backward()
+    assert all(p.grad is not None for p in policy.parameters() if p.requires_grad)
+    actions, beliefs = policy.sample(batch(3))
+    assert actions.shape == (3, 8, 3) and beliefs.shape == (3, 8, 2)
+    assert PolicyConfig.from_dict(config.to_dict()) == config
+    with pytest.raises(ValueError, match="beliefs_follow_actions must be true or false"):
+        PactsConfig(beliefs_follow_actions="yes")

@@ -103,6 +103,26 @@ def test_a_skill_with_true_beliefs_succeeds_and_scores_perfectly():
     assert result["belief_macro_f1"] == 1.0 and result["belief_macro_f1_pooled"] == 1.0
 
 
+class OneAtomButtonPresser(ButtonPresser):
+    """A skill that models only its effect atom, as `pacts train --set predicates=[...]` makes."""
+
+    predicate_names = ["(barrier_open)"]
+
+    def sample(self, history, seed=None):
+        actions, truth = super().sample(history, seed)
+        return actions, truth[:, [0]]  # (barrier_open) is the env's first atom
+
+
+def test_a_skill_of_a_subset_of_atoms_is_scored_on_its_atoms():
+    for stop_on_beliefs in (False, True):
+        result = evaluate(OneAtomButtonPresser(), stop_on_beliefs=stop_on_beliefs)
+        assert result["success_rate"] == 1.0
+        assert result["f1_per_predicate_pooled"] == {"(barrier_open)": 1.0}
+    with pytest.raises(ValueError, match=r"effects \['\(through t\)'\] are not among"):
+        evaluate_skill(ENV_ID, OneAtomButtonPresser(), {"(through t)": True}, SEEDS[:1],
+                       max_steps=8, execute_steps=4, stop_on_beliefs=True)
+
+
 def test_an_action_only_skill_is_scored_on_success_alone():
     result = evaluate(ButtonPresser(beliefs="none"))
     assert result["success_rate"] == 1.0 and "belief_macro_f1" not in result

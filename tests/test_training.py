@@ -165,6 +165,29 @@ def test_a_dataset_list_trains_on_all_episodes_and_refuses_unlike_features(tmp_p
         trainer_from_run(run)
 
 
+def test_predicates_pick_the_atoms_a_skill_models_and_unknown_ones_are_named(tmp_path):
+    from pacts_core.training.config import RunConfig
+    from pacts_core.training.run import trainer_from_run
+
+    dataset = write_bimodal_dataset(tmp_path / "a", episodes=4)
+    policy = {"horizon": 16, "backbone": {"kind": "transformer", "n_layer": 1, "n_emb": 32}}
+    run = RunConfig(dataset=str(dataset), output=str(tmp_path / "run"), policy=policy,
+                    predicates=["(at right)"], train={"steps": 1, "batch_size": 4})
+    trainer = trainer_from_run(run)
+    assert list(trainer.policy.config.predicate_names) == ["(at right)"]
+    # row 0 of a frame's window: the label after its action (the next frame's; the last repeats)
+    labels = np.concatenate([np.append(e.predicates[1:, 1], e.predicates[-1, 1])
+                             for e in bimodal_source(4).episodes])
+    windows = trainer.dataset.__getitems__(list(range(len(trainer.dataset))))["predicates"]
+    assert windows.shape == (len(labels), 16, 1)
+    assert windows[:, 0, 0].numpy().tolist() == labels.tolist()
+    run.predicates = ["(at right)", "(at centre)"]
+    with pytest.raises(ValueError, match=r"predicates \['\(at centre\)'\] are not in"):
+        trainer_from_run(run)
+    with pytest.raises(ValueError, match="must list atoms"):
+        RunConfig(dataset=str(dataset), output="x", predicates="(at right)")
+
+
 def test_init_starts_a_fresh_run_from_a_checkpoints_weights(tmp_path):
     from pacts_core.checkpoint import CheckpointError, read_checkpoint
     from pacts_core.training.config import RunConfig

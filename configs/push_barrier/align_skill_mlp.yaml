@@ -3,6 +3,9 @@
 # start=through`). The MLP trains about 4x faster than the UNet on CPU (docs/models.md).
 # Delta actions and the block's goal frame (pacts_core/data/transforms.py). For the T as
 # written; the L: --set skill=align_l and the goal frame of l (see align_skill.yaml).
+# beliefs_follow_actions: the actions are denoised apart from the beliefs (0-2 of 40 starts
+# aligned without it, 10 with it; models/push_barrier/MODEL_CARD.md). The shipped align_t:
+# 20 000 steps on 2000 `through` + 300 whole-scene demonstrations, run executing 2 actions.
 approach: pacts
 skill: align_t
 representation:
@@ -11,11 +14,12 @@ representation:
     - {kind: goal_frame, block: t, goal: [400.0, 120.0, 0.0]}  # PushBarrierLayout.goal_poses
 policy:
   horizon: 16
+  beliefs_follow_actions: true
   observation: {n_obs_steps: 2, state_hidden_dims: [256], state_feature_dim: 64}
   backbone: {kind: mlp, width: 512, n_blocks: 3}
   objective: {kind: ddpm, num_train_steps: 100, num_inference_steps: 8, sampler: ddim}
 train:
-  steps: 14000
+  steps: 20000
   batch_size: 256
   lr: 1.0e-3
   warmup_steps: 200

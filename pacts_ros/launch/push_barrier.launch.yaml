@@ -51,6 +51,7 @@ launch:
         param:
         - {name: skill, value: align_t}
         - {name: checkpoint, value: $(var models)/align_t}
+        - {name: execute_steps, value: 2}  # as evaluated: it re-decides every 2 steps
     - node: &align_l
         pkg: pacts_ros
         respawn: "true"

@@ -19,13 +19,14 @@ class SkillEpisode:
     success: bool
     steps: int
     beliefs: np.ndarray
-    """[N, J] next-step beliefs (row 0) at every executed step."""
+    """[N, J] next-step beliefs (row 0) at every executed step, in the skill's atom order."""
     oracle: np.ndarray
-    """[N, J] oracle predicates after that step."""
+    """[N, J] oracle predicates after that step, in the same order (the env's for a skill
+    without beliefs)."""
     perturbed_at: int | None = None
     """Rows before this index precede the perturbation; None when none landed."""
     perturbed_atoms: tuple[int, ...] = ()
-    """Predicate indices the perturbation flipped."""
+    """Columns of `oracle` the perturbation flipped."""
     perturb_message: str = ""
     """What the env answered to the perturbation."""
     best_coverage: dict[str, float] | None = None
@@ -68,7 +69,16 @@ def effect_targets(env: gym.Env, effects: dict[str, bool]) -> list[tuple[int, bo
 
 
 def effect_targets_of(names: list[str], effects: dict[str, bool]) -> list[tuple[int, bool]]:
+    missing = [atom for atom in effects if atom not in names]
+    if missing:
+        raise ValueError(f"effects {missing} are not among the atoms {names}")
     return [(names.index(atom), value) for atom, value in effects.items()]
+
+
+def belief_names(env: gym.Env, policy) -> list[str]:
+    """The atoms an episode's beliefs and oracle rows are about: the skill's (it may model a
+    subset), or the env's for a skill without beliefs."""
+    return list(getattr(policy, "predicate_names", None) or env.unwrapped.predicate_names)
 
 
 def effects_hold(values, targets: list[tuple[int, bool]]) -> bool:
@@ -97,7 +107,7 @@ def run_skill_episode(
     )
     if not (stop_on_beliefs and hasattr(env.unwrapped, "home_path")):
         return episode
-    targets = effect_targets(env, effects)
+    targets = effect_targets_of(belief_names(env, policy), effects)
     if len(episode.beliefs) >= hold and all(
             effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:]):
         episode.success = effects_hold(go_home(env)[1]["predicates"], targets)
@@ -129,6 +139,9 @@ def run_skill_from(
     `perturb` = (step, kind): after that many steps the env's perturbation `kind` is applied
     (wherever that falls in the executed chunk) and the skill goes on from the changed state."""
     targets = effect_targets(env, effects)
+    names = belief_names(env, policy)
+    columns = [list(env.unwrapped.predicate_names).index(n) for n in names]
+    believed_targets = effect_targets_of(names, effects) if stop_on_beliefs else []
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
     beliefs, oracle = [], []
     held = steps = 0
@@ -145,16 +158,18 @@ def run_skill_from(
             # Row k of the chunk is the belief about the state after executing action k.
             if chunk_beliefs is not None:  # an action-only skill has none
                 beliefs.append(chunk_beliefs[k])
-            oracle.append(info["predicates"])
+            oracle.append(np.asarray(info["predicates"])[columns])
             for block, value in info.get("coverage", {}).items():
                 best[block] = max(best.get(block, 0.0), float(value))
             if perturb is not None and steps == perturb[0]:
-                landed = _apply_perturbation(env, perturb[1], info["predicates"], len(oracle))
+                landed = _apply_perturbation(env, perturb[1], info["predicates"], len(oracle),
+                                             columns)
                 if "perturbed_at" in landed:
                     obs, info = env.unwrapped.observe()
                     history[-1] = obs
-            seen = (chunk_beliefs[k] >= 0.5) if stop_on_beliefs else info["predicates"]
-            held = held + 1 if effects_hold(seen, targets) else 0
+            held = held + 1 if (effects_hold(chunk_beliefs[k] >= 0.5, believed_targets)
+                                if stop_on_beliefs else
+                                effects_hold(info["predicates"], targets)) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
                 return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle),
@@ -165,13 +180,16 @@ def run_skill_from(
                         best_coverage=best or None, **landed)
 
 
-def _apply_perturbation(env: gym.Env, kind: str, before: np.ndarray, row: int) -> dict:
-    """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped, or only
-    the env's answer when it refused."""
+def _apply_perturbation(
+    env: gym.Env, kind: str, before: np.ndarray, row: int, columns: list[int]
+) -> dict:
+    """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped (among
+    the oracle `columns` the episode records), or only the env's answer when it refused."""
     ok, message = env.unwrapped.perturb(kind)
     if not ok:
         return {"perturb_message": message}
-    flipped = np.flatnonzero(np.asarray(env.unwrapped.predicates()) != before)
+    changed = np.asarray(env.unwrapped.predicates()) != before
+    flipped = np.flatnonzero(changed[columns])
     return {"perturbed_at": row, "perturbed_atoms": tuple(int(i) for i in flipped),
             "perturb_message": message}
 
@@ -205,7 +223,7 @@ def evaluate_skill(
     **episode_kwargs,
 ) -> dict:
     env = gym.make(env_id)
-    names = list(env.unwrapped.predicate_names)
+    names = belief_names(env, policy)
     episodes = []
     for seed in tqdm(seeds, desc=f"eval {policy.skill}", leave=False):
         options = options_for_seed(seed) if options_for_seed is not None else None

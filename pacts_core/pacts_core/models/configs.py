@@ -261,7 +261,17 @@ class PolicyConfig:
 class PactsConfig(PolicyConfig):
     """PACTS: one generative model of y = [actions | predicate beliefs]."""
 
+    beliefs_follow_actions: bool = False
+    """Denoise the actions with a backbone that never sees the belief channels and the beliefs
+    with a second one (same kind) conditioned on the noisy action chunk: p(x | o) p(z | x, o) in
+    one reverse process. False: one backbone over the whole of y (the paper's)."""
     approach: ClassVar[str] = "pacts"
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not isinstance(self.beliefs_follow_actions, bool):
+            raise ValueError(f"PactsConfig.beliefs_follow_actions must be true or false, got "
+                             f"{self.beliefs_follow_actions!r}")
 
 
 @dataclass

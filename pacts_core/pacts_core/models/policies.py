@@ -22,6 +22,7 @@ from pacts_core.models.configs import (
     UnetConfig,
 )
 from pacts_core.models.encoders import ObservationEncoder
+from pacts_core.models.factored import ActionThenBeliefDenoiser
 from pacts_core.models.heads import PredicateHead
 from pacts_core.models.mlp import ConditionalMlp
 from pacts_core.models.objectives import CFMObjective, DDPMObjective
@@ -154,7 +155,16 @@ class GenerativePolicy(Policy):
         self.action_dim = config.action_dim
         self.num_predicates = len(config.predicate_names) if self.has_beliefs else 0
         self.channels = self.action_dim + self.num_predicates
-        self.backbone = build_backbone(config, self.channels, self.encoder.output_dim)
+        cond_dim = self.encoder.output_dim
+        if self.has_beliefs and config.beliefs_follow_actions:
+            self.backbone = ActionThenBeliefDenoiser(
+                build_backbone(config, self.action_dim, cond_dim),
+                build_backbone(config, self.num_predicates,
+                               cond_dim + config.horizon * self.action_dim),
+                self.action_dim,
+            )
+        else:
+            self.backbone = build_backbone(config, self.channels, cond_dim)
         self.objective = build_objective(config)
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:

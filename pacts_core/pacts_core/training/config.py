@@ -84,6 +84,9 @@ class RunConfig:
     """Action feature."""
     predicate_key: str = "observation.predicates"
     """Dense predicate label feature."""
+    predicates: list[str] | None = None
+    """Atoms the skill models, e.g. its preconditions and effects (default: all the dataset's);
+    the planner keeps its last known value of the others."""
     image_key: str | None = None
     """Camera video feature, or None for state-only policies."""
     policy: dict[str, Any] = field(default_factory=dict)
@@ -114,6 +117,11 @@ class RunConfig:
             raise ValueError(f"RunConfig.dataset list must hold paths, got {self.dataset}")
         if not self.output:
             raise ValueError("RunConfig.output is required")
+        if self.predicates is not None and (
+            not isinstance(self.predicates, list) or not self.predicates
+            or not all(isinstance(a, str) and a for a in self.predicates)
+        ):
+            raise ValueError(f"RunConfig.predicates must list atoms, got {self.predicates!r}")
         if not isinstance(self.representation, dict) or set(self.representation) - {
             "observation",
             "action",

@@ -80,6 +80,8 @@ def trainer_from_run(run: RunConfig) -> Trainer:
         for path in paths
     ]
     source = concatenate_sources(sources, paths)
+    if run.predicates is not None and run.approach != "action_only":
+        source = select_predicates(source, run.predicates)
     if not run.init:
         return trainer_from_source(run, source)
     init = read_checkpoint(run.init)
@@ -91,6 +93,23 @@ def trainer_from_run(run: RunConfig) -> Trainer:
     trainer = trainer_from_source(run, source, normalizers)
     trainer.load_weights(init["weights"], run.init)
     return trainer
+
+
+def select_predicates(source: EpisodeSource, atoms: list[str]) -> EpisodeSource:
+    """The source with only `atoms`' label channels, in that order."""
+    unknown = [a for a in atoms if a not in source.predicate_names]
+    if unknown:
+        raise ValueError(
+            f"predicates {unknown} are not in the dataset; it labels {source.predicate_names}"
+        )
+    if len(set(atoms)) != len(atoms):
+        raise ValueError(f"predicates name an atom twice: {atoms}")
+    index = [source.predicate_names.index(a) for a in atoms]
+    return replace(
+        source,
+        episodes=[replace(e, predicates=e.predicates[:, index]) for e in source.episodes],
+        predicate_names=list(atoms),
+    )
 
 
 def concatenate_sources(sources: list[EpisodeSource], paths: list[str]) -> EpisodeSource:
