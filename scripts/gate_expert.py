@@ -367,9 +367,14 @@ def write_report(results: dict, out: Path) -> None:
                              f"{row['width']} | {row['fit_steps']} | {row['train_episodes']} "
                              f"episodes | {row['aligned']}/{row['starts']} | {row['stalled']} | "
                              f"{row['best_coverage_median']:.2f} | "
-                             f"{row['best_coverage_mean']:.2f} | {row['seconds']:.0f} s |")
+                             f"{row['best_coverage_mean']:.2f} | {seconds(row)} |")
             lines.append("")
     out.with_suffix(".md").write_text("\n".join(lines))
+
+
+def seconds(row: dict) -> str:
+    """A closed-loop row's time; rows from before the time was kept per row have none."""
+    return f"{row['seconds']:.0f} s" if "seconds" in row else "-"
 
 
 def cell(row: dict) -> str:

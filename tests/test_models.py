@@ -209,7 +209,8 @@ def test_beliefs_that_follow_actions_see_the_actions_and_the_actions_not_them(ba
     other_beliefs = torch.cat([y[..., :3], torch.randn(2, 8, 2)], dim=-1)
     other_actions = torch.cat([torch.randn(2, 8, 3), y[..., 3:]], dim=-1)
     with torch.no_grad():
-        out, out_b, out_a = net(y, t, cond), net(other_beliefs, t, cond), net(other_actions, t, cond)
+        out = net(y, t, cond)
+        out_b, out_a = net(other_beliefs, t, cond), net(other_actions, t, cond)
     assert torch.equal(out[..., :3], out_b[..., :3])  # actions never see the beliefs
     assert not torch.allclose(out[..., 3:], out_a[..., 3:])  # beliefs follow the actions
     loss, _ = policy.compute_loss(batch())

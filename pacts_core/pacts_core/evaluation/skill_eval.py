@@ -12,6 +12,7 @@ import numpy as np
 from tqdm import tqdm
 
 from pacts_core.evaluation.metrics import mean_se, predicate_scores
+from pacts_core.evaluation.rollout import predicate_columns
 
 
 @dataclass
@@ -140,7 +141,7 @@ def run_skill_from(
     (wherever that falls in the executed chunk) and the skill goes on from the changed state."""
     targets = effect_targets(env, effects)
     names = belief_names(env, policy)
-    columns = [list(env.unwrapped.predicate_names).index(n) for n in names]
+    columns = predicate_columns(names, list(env.unwrapped.predicate_names))
     believed_targets = effect_targets_of(names, effects) if stop_on_beliefs else []
     history = deque([obs] * policy.n_obs_steps, maxlen=policy.n_obs_steps)
     beliefs, oracle = [], []
@@ -167,9 +168,9 @@ def run_skill_from(
                 if "perturbed_at" in landed:
                     obs, info = env.unwrapped.observe()
                     history[-1] = obs
-            held = held + 1 if (effects_hold(chunk_beliefs[k] >= 0.5, believed_targets)
-                                if stop_on_beliefs else
-                                effects_hold(info["predicates"], targets)) else 0
+            seen, wanted = ((chunk_beliefs[k] >= 0.5, believed_targets) if stop_on_beliefs
+                            else (info["predicates"], targets))
+            held = held + 1 if effects_hold(seen, wanted) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
                 return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle),
@@ -181,7 +182,7 @@ def run_skill_from(
 
 
 def _apply_perturbation(
-    env: gym.Env, kind: str, before: np.ndarray, row: int, columns: list[int]
+    env: gym.Env, kind: str, before: np.ndarray, row: int, columns: np.ndarray
 ) -> dict:
     """Applies `kind`; SkillEpisode fields saying where it landed and what it flipped (among
     the oracle `columns` the episode records), or only the env's answer when it refused."""
