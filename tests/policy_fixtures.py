@@ -33,8 +33,9 @@ def tiny_run(
     lr=2e-3,
     checkpoint_every=10_000,
     seed=0,
+    policy_fields=None,
 ) -> RunConfig:
-    policy = {
+    policy = dict(policy_fields or {}) | {
         "horizon": 16,
         "observation": {"n_obs_steps": 2, "state_hidden_dims": [64], "state_feature_dim": 32},
         "backbone": dict(TINY_BACKBONES[backbone]),

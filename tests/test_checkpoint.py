@@ -30,7 +30,18 @@ def test_round_trip_gives_identical_samples_for_a_fixed_seed(checkpoint, tmp_pat
     assert a.state_names == ["x", "y"]
 
 
-def test_batched_sampling_matches_shapes_and_traced_backbone_matches_eager(checkpoint):
+@pytest.fixture(scope="module")
+def factored_checkpoint(tmp_path_factory):
+    """A PACTS run whose beliefs follow the actions, read through an encoder of their own."""
+    trainer = tiny_trainer(tmp_path_factory.mktemp("factored"), steps=4, policy_fields={
+        "beliefs_follow_actions": True, "belief_encoder": True})
+    trainer.fit()
+    return trainer.output / "last"
+
+
+@pytest.mark.parametrize("which", ["checkpoint", "factored_checkpoint"])
+def test_batched_sampling_matches_shapes_and_traced_backbone_matches_eager(which, request):
+    checkpoint = request.getfixturevalue(which)
     eager = load_policy(checkpoint)
     traced = load_policy(checkpoint, compile="trace")
     for obs in (OBS, np.zeros((3, 2, 2), np.float32)):

@@ -80,3 +80,26 @@ def test_chunk_errors_compare_each_sampled_step_with_the_demonstrated_one(demos)
                            25)) for i in range(demos.num_episodes))
     assert errors.shape == (frames, chunk.STEPS) and np.isfinite(errors).all()
     assert errors.min() >= 0 and errors.max() < 600  # px inside the 512 px scene
+
+
+def test_the_belief_probe_reads_the_next_frames_atom_in_the_skills_features(tmp_path):
+    """probe_belief_features.frames: one row per frame, 2 frames of the representation's
+    features, the label the atom at the next frame (the last one repeated); an atom the
+    dataset lacks is refused by name; the scores count every held-out positive once."""
+    probe = script("probe_belief_features")
+    root = record_push_barrier(tmp_path / "through", episodes=2, seed=50_000, camera=False,
+                               start="through", after=3)
+    frame = {"observation": [{"kind": "goal_frame", "block": "t", "goal": [400, 120, 0],
+                              "fine": [4.0, 0.05]}]}
+    ds = LeRobotDataset(root)
+    x, y = probe.frames(root, "(aligned t)", frame)
+    width = len(ds.features["observation.state"]["names"]) + 9
+    assert x.shape == (ds.num_frames, 2 * width) and y.shape == (ds.num_frames,)
+    first = ds.episode(0)
+    labels = first["observation.predicates"][:, 3]
+    np.testing.assert_array_equal(y[: len(labels)], np.r_[labels[1:], labels[-1:]])
+    np.testing.assert_array_equal(x[1, :width], x[0, width:])  # frame 0 is frame 1's previous
+    with pytest.raises(ValueError, match=r"no atom '\(aligned q\)'"):
+        probe.frames(root, "(aligned q)", frame)
+    scores = probe.probe((x, y), (x, y), steps=300, seed=0)
+    assert scores["tp"] + scores["fn"] == int(y.sum()) and 0.0 <= scores["f1"] <= 1.0

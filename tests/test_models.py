@@ -221,3 +221,29 @@ def test_beliefs_that_follow_actions_see_the_actions_and_the_actions_not_them(ba
     assert PolicyConfig.from_dict(config.to_dict()) == config
     with pytest.raises(ValueError, match="beliefs_follow_actions must be true or false"):
         PactsConfig(beliefs_follow_actions="yes")
+
+
+@pytest.mark.parametrize("backbone", BACKBONES)
+def test_a_belief_encoder_keeps_the_belief_loss_out_of_the_actions_features(backbone):
+    """PactsConfig(belief_encoder=True): the belief channels' output sends no gradient into
+    the actions' encoder, and the action channels' none into the beliefs' encoder."""
+    torch.manual_seed(0)
+    config = PactsConfig(
+        horizon=8, action_dim=3, predicate_names=("(a)", "(b)"),
+        observation=ObservationConfig(state_dim=5, n_obs_steps=2, state_hidden_dims=(32,)),
+        backbone=backbone, objective=DDPMConfig(num_inference_steps=4),
+        beliefs_follow_actions=True, belief_encoder=True,
+    )
+    policy = make_policy(config)
+    out = policy.backbone(torch.randn(2, 8, 5), torch.tensor([5, 5]), policy.encode(batch(2)))
+    out[..., 3:].sum().backward(retain_graph=True)
+    assert all(p.grad is None or not p.grad.any() for p in policy.encoder.parameters())
+    assert any(p.grad is not None and p.grad.any() for p in policy.belief_encoder.parameters())
+    policy.zero_grad(set_to_none=True)
+    out[..., :3].sum().backward()
+    assert all(p.grad is None or not p.grad.any() for p in policy.belief_encoder.parameters())
+    actions, beliefs = policy.sample(batch(3))
+    assert actions.shape == (3, 8, 3) and beliefs.shape == (3, 8, 2)
+    assert PolicyConfig.from_dict(config.to_dict()) == config
+    with pytest.raises(ValueError, match="belief_encoder needs beliefs_follow_actions"):
+        PactsConfig(belief_encoder=True)

@@ -214,6 +214,28 @@ def test_through_starts_record_alignment_demonstrations(tmp_path):
         record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, start="gap")
 
 
+def test_after_records_the_expert_going_on_and_keep_after_gives_it_to_the_align_skill(tmp_path):
+    """after=6: each through episode goes on 6 steps past the step its block is aligned; the
+    toolkit's --keep-after 6 then gives the align skill those frames, where its effect holds."""
+    root = record_push_barrier(tmp_path / "through", episodes=2, seed=50_000, camera=False,
+                               start="through", after=6)
+    for names, labels, _, block in block_episodes(root):
+        aligned = np.flatnonzero(labels[:, names.index(f"(aligned {block})")])
+        assert aligned[0] == len(labels) - 1 - 6
+    skills_dir = tmp_path / "skills"
+    assert main(["segment", str(root), "--pddl", "pddl/push_barrier", "--from-oracle",
+                 "observation.predicates", "--output-dir", str(skills_dir),
+                 "--keep-after", "6"]) == 0
+    for skill_root in skills_dir.iterdir():
+        ds = LeRobotDataset(skill_root)
+        names = ds.features["observation.predicates"]["names"]
+        for episode in range(ds.num_episodes):
+            labels = ds.episode(episode)["observation.predicates"]
+            assert labels[-7:, names.index(f"(aligned {skill_root.name[-1]})")].all()
+    with pytest.raises(ValueError, match="after needs a through or transit start"):
+        record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, after=3)
+
+
 def test_transit_starts_record_transit_demonstrations(tmp_path):
     """start=transit: each episode starts where the transit skill's evaluation starts (the
     barrier open, the block on the start side) and ends the step the block is through; the

@@ -129,6 +129,23 @@ def test_goal_frame_is_zero_at_the_goal_and_rotates_with_the_block():
     np.testing.assert_allclose(off[7:11], [0, -10, np.sin(0.1), np.cos(0.1)], atol=1e-4)
 
 
+def test_goal_frame_fine_channels_resolve_the_last_pixels():
+    """fine=(4 px, 0.05 rad): a 2 px, 0.02 rad error is tanh(0.5), tanh(0.4), far from zero,
+    where min-max scaling of the plain channels over a 600 px range leaves it at 0.007."""
+    goal = GoalFrame(block="t", goal=(300.0, 200.0, 0.0), fine=[4.0, 0.05])
+    rep = Representation(PUSH_STATE, 2, observation=[goal])
+    assert rep.feature_names[-3:] == ["t_goal_dx_fine", "t_goal_dy_fine", "t_goal_dtheta_fine"]
+    near = rep.state_features(push_state((0.0, 0.0), (302.0, 200.0), 0.02))
+    np.testing.assert_allclose(near[-9:-7], [2, 0], atol=1e-4)
+    np.testing.assert_allclose(near[-3:], np.tanh([0.5, 0.0, 0.4]), atol=1e-4)
+    # The angle wraps: an error of 2 pi - 0.02 is -0.02.
+    wrapped = rep.state_features(push_state((0.0, 0.0), (300.0, 200.0), 2 * np.pi - 0.02))
+    np.testing.assert_allclose(wrapped[-1], np.tanh(-0.4), atol=1e-4)
+    assert Representation.from_dict(rep.to_dict(), PUSH_STATE, 2).to_dict() == rep.to_dict()
+    with pytest.raises(RepresentationError, match="fine must be two scales > 0"):
+        GoalFrame(block="t", goal=(0.0, 0.0, 0.0), fine=(4.0, 0.0))
+
+
 def test_representations_name_what_does_not_fit():
     with pytest.raises(RepresentationError, match=r"state channel\(s\) \['q_x'"):
         Representation(PUSH_STATE, 2, observation=[GoalFrame(block="q", goal=(0, 0, 0))])

@@ -67,7 +67,7 @@ class SkillPolicy:
         example = (
             torch.zeros(1, self.horizon, self.policy.channels, device=device),
             torch.zeros(1, dtype=torch.long, device=device),
-            torch.zeros(1, self.policy.encoder.output_dim, device=device),
+            torch.zeros(1, self.policy.cond_dim, device=device),
         )
         if mode == "inductor":
             compiled = torch.compile(backbone)

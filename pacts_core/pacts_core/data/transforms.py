@@ -81,7 +81,9 @@ class IncrementActions(DeltaActions):
 class GoalFrame:
     """Appends a planar block's pose error in its goal's frame, and the agent's position in the
     block's frame: [dx, dy, sin(dθ), cos(dθ), agent_u, agent_v] (px, px, -, -, px, px). Near the
-    goal these few pixels and radians are what the last pushes depend on."""
+    goal these few pixels and radians are what the last pushes depend on. With `fine`, also
+    tanh(dx / px), tanh(dy / px), tanh(dθ / rad): min-max scaling maps a 2 px error over a
+    600 px range to 0.007, these to about tanh(2 / px)."""
 
     block: str
     """Block name: the state has <block>_x, <block>_y, <block>_sin, <block>_cos."""
@@ -89,8 +91,9 @@ class GoalFrame:
     """The block's goal pose: x, y (px), angle (rad)."""
     agent: tuple[str, str] = ("agent_x", "agent_y")
     """State channels of the agent's position."""
+    fine: tuple[float, float] | None = None
+    """(px, rad): the scales of the saturating error channels; None: none appended."""
     kind = "goal_frame"
-    width = 6
 
     def __post_init__(self) -> None:
         if len(self.goal) != 3 or not all(np.isfinite(self.goal)):
@@ -99,13 +102,19 @@ class GoalFrame:
             )
         if len(self.agent) != 2:
             raise RepresentationError(f"goal_frame agent must name 2 channels, got {self.agent}")
+        if self.fine is not None:
+            if len(self.fine) != 2 or not all(np.isfinite(self.fine)) or min(self.fine) <= 0:
+                raise RepresentationError(
+                    f"goal_frame fine must be two scales > 0 [px, rad], got {self.fine}")
+            object.__setattr__(self, "fine", tuple(float(v) for v in self.fine))
 
     def names(self) -> list[str]:
         b = self.block
+        fine = [f"{b}_goal_dx_fine", f"{b}_goal_dy_fine", f"{b}_goal_dtheta_fine"]
         return [f"{b}_goal_dx", f"{b}_goal_dy", f"{b}_goal_dsin", f"{b}_goal_dcos"] + [
             f"agent_in_{b}_u",
             f"agent_in_{b}_v",
-        ]
+        ] + (fine if self.fine else [])
 
     def bind(self, state_names: list[str]) -> list[int]:
         wanted = [f"{self.block}_{k}" for k in ("x", "y", "sin", "cos")] + list(self.agent)
@@ -124,9 +133,12 @@ class GoalFrame:
         cos_t, sin_t = np.cos(theta), np.sin(theta)
         agent_u = cos_t * rx + sin_t * ry
         agent_v = -sin_t * rx + cos_t * ry
-        return np.stack(
-            [error_u, error_v, np.sin(dtheta), np.cos(dtheta), agent_u, agent_v], axis=-1
-        ).astype(np.float32)
+        channels = [error_u, error_v, np.sin(dtheta), np.cos(dtheta), agent_u, agent_v]
+        if self.fine:
+            px, rad = self.fine
+            wrapped = np.arctan2(np.sin(dtheta), np.cos(dtheta))
+            channels += [np.tanh(error_u / px), np.tanh(error_v / px), np.tanh(wrapped / rad)]
+        return np.stack(channels, axis=-1).astype(np.float32)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -134,7 +146,7 @@ class GoalFrame:
             "block": self.block,
             "goal": list(self.goal),
             "agent": list(self.agent),
-        }
+        } | ({"fine": list(self.fine)} if self.fine else {})
 
 
 @dataclass(frozen=True)

@@ -265,6 +265,9 @@ class PactsConfig(PolicyConfig):
     """Denoise the actions with a backbone that never sees the belief channels and the beliefs
     with a second one (same kind) conditioned on the noisy action chunk: p(x | o) p(z | x, o) in
     one reverse process. False: one backbone over the whole of y (the paper's)."""
+    belief_encoder: bool = False
+    """With beliefs_follow_actions: the beliefs' backbone reads the observation through an
+    encoder of its own, so the belief loss never shapes the actions' features."""
     approach: ClassVar[str] = "pacts"
 
     def __post_init__(self):
@@ -272,6 +275,12 @@ class PactsConfig(PolicyConfig):
         if not isinstance(self.beliefs_follow_actions, bool):
             raise ValueError(f"PactsConfig.beliefs_follow_actions must be true or false, got "
                              f"{self.beliefs_follow_actions!r}")
+        if not isinstance(self.belief_encoder, bool):
+            raise ValueError(f"PactsConfig.belief_encoder must be true or false, got "
+                             f"{self.belief_encoder!r}")
+        if self.belief_encoder and not self.beliefs_follow_actions:
+            raise ValueError("PactsConfig.belief_encoder needs beliefs_follow_actions: true (one "
+                             "backbone over [actions | beliefs] has one conditioning)")
 
 
 @dataclass

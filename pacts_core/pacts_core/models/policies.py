@@ -130,6 +130,8 @@ class Policy(nn.Module):
         config.check_shapes()
         self.config = config
         self.encoder = build_encoder(config)
+        self.cond_dim = self.encoder.output_dim
+        """Width of the conditioning `encode` gives the backbone."""
 
     def forward(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         """The training loss, as forward so that DistributedDataParallel syncs its gradients."""
@@ -156,16 +158,28 @@ class GenerativePolicy(Policy):
         self.num_predicates = len(config.predicate_names) if self.has_beliefs else 0
         self.channels = self.action_dim + self.num_predicates
         cond_dim = self.encoder.output_dim
+        self.belief_encoder = None
         if self.has_beliefs and config.beliefs_follow_actions:
+            if config.belief_encoder:
+                self.belief_encoder = build_encoder(config)
+                self.cond_dim += self.belief_encoder.output_dim
             self.backbone = ActionThenBeliefDenoiser(
                 build_backbone(config, self.action_dim, cond_dim),
                 build_backbone(config, self.num_predicates,
                                cond_dim + config.horizon * self.action_dim),
                 self.action_dim,
+                action_cond_dim=cond_dim if config.belief_encoder else None,
             )
         else:
             self.backbone = build_backbone(config, self.channels, cond_dim)
         self.objective = build_objective(config)
+
+    def encode(self, batch: Batch) -> torch.Tensor:
+        """The observation features; with a belief encoder, [actions' | beliefs'] features."""
+        cond = super().encode(batch)
+        if self.belief_encoder is None:
+            return cond
+        return torch.cat([cond, self.belief_encoder(batch["state"], batch.get("images"))], -1)
 
     def compute_loss(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         parts = [batch["action"]]

@@ -178,6 +178,7 @@ def record_push_barrier(
     close_barrier_late: float = 0.0,
     close_barrier_early: float = 0.0,
     start: str = "scene",
+    after: int = 0,
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in an order drawn by `scene_order`) as a LeRobot v3 dataset at `out`. Attempt k resets
@@ -195,6 +196,8 @@ def record_push_barrier(
     `through_start_options` draws it, the episode ending once the block is aligned; cheap data
     for the hard phase) or "transit" (transit demonstrations from the skill evaluation's
     `transit_start_options`: the barrier open, the episode ending once the block is through).
+    `after`: with a "through" or "transit" start, the expert goes on this many steps once the
+    episode's atom holds (`pacts segment --keep-after` then has frames past the skill's end).
     `env_kwargs` go to gym.make."""
     for name, value in (("close_barrier_late", close_barrier_late),
                         ("close_barrier_early", close_barrier_early)):
@@ -202,6 +205,9 @@ def record_push_barrier(
             raise ValueError(f"{name} must lie in [0, 1], got {value}")
     if start not in STARTS:
         raise ValueError(f"start must be one of {STARTS}, got {start!r}")
+    if after and start == "scene":
+        raise ValueError("after needs a through or transit start (a scene episode ends when "
+                         "the task is done)")
     config = PushBarrierExpertConfig.from_dict(dict(expert or {}))
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     return write_demos(
@@ -211,7 +217,8 @@ def record_push_barrier(
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
             **_closings(s, close_barrier_late, close_barrier_early),
-            **(_block_start(start, s) if start != "scene" else {"order": scene_order(s)}),
+            **(_block_start(start, s) | {"after": after} if start != "scene"
+               else {"order": scene_order(s)}),
         ),
         env_kwargs=env_kwargs,
     )
@@ -253,6 +260,7 @@ def demonstration(
     reset_options: dict | None = None,
     lead_in: Callable | None = None,
     until: str | None = None,
+    after: int = 0,
 ):
     """One expert episode as LeRobot columns [T, ...], or None if it misses success within the
     time limit. Frame t holds observation t and the action taken from it; the last frame is
@@ -266,8 +274,11 @@ def demonstration(
     first, unrecorded, and returns the (obs, info) the expert takes over from, or None to
     drop the episode: a learned policy there gives DAgger-style corrections from the states
     that policy reaches. `until`: an atom of the oracle, e.g. "(aligned t)": end the
-    episode (a success) once it holds, whatever the rest of the scene."""
+    episode (a success) once it holds, whatever the rest of the scene, or `after` steps later
+    (the expert going on; the time limit then cuts it short, still a success)."""
     u = env.unwrapped
+    if after < 0:
+        raise ValueError(f"after must be >= 0 steps, got {after}")
     if until is not None and until not in u.predicate_names:
         raise ValueError(f"until: unknown atom {until!r}; known: {list(u.predicate_names)}")
     until_index = None if until is None else list(u.predicate_names).index(until)
@@ -294,16 +305,21 @@ def demonstration(
             columns[CAMERA_KEY].append(obs["pixels"])
 
     transiting = 0
+    left = None  # steps still to record once `until` holds
     while True:
         action = expert.act(obs)
         skill = expert.skill
         add(action, skill)
         obs, _, terminated, truncated, info = env.step(action)
-        if terminated or (until_index is not None and info["predicates"][until_index]):
+        if left is None and until_index is not None and info["predicates"][until_index]:
+            left = after
+        if terminated or left == 0 or (truncated and left is not None):
             add(action, skill)
             break
         if truncated:
             return None
+        if left is not None:
+            left -= 1
         transiting += skill.startswith("push_through_")
         if (close_barrier_early_after is not None and transiting >= close_barrier_early_after
                 and skill.startswith("push_through_")
