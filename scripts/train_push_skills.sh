@@ -9,9 +9,8 @@
 # transit skills' evaluation starts) the transit phase (docs/push_barrier.md). Each transit skill
 # then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
 # 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
-# align_t is this recipe's (PACTS with beliefs_follow_actions, 20 000 steps; 10 of 40
-# validation starts); the shipped align_l is older (the queued expert, 4 of 40), so this
-# recipe's align_l, not yet measured with beliefs_follow_actions, goes into $W/models/.
+# align_t and align_l are this recipe's (PACTS with beliefs_follow_actions and a belief
+# encoder, 20 000 steps; 19 and 17 of 40 validation starts).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -35,10 +34,10 @@ frame() {  # the goal frame of block $1 (PushBarrierLayout.goal_poses)
   local y=120.0; [ "$1" = l ] && y=400.0
   echo "representation={action: {kind: delta, reference: [agent_x, agent_y]}, observation: [{kind: goal_frame, block: $1, goal: [400.0, $y, 0.0]}]}"
 }
-train() {  # skill config steps dataset [--set overrides]; exports into $EXPORT_TO
+train() {  # skill config steps dataset [--set overrides]
   $P train --config "configs/push_barrier/$2" --set dataset="$4" output="$W/runs/$1" skill="$1" \
     train.steps="$3" "${@:5}"
-  $P export "$W/runs/$1/last" "${EXPORT_TO:-models/push_barrier}/$1"
+  $P export "$W/runs/$1/last" "models/push_barrier/$1"
 }
 correct() {  # skill config checkpoint dataset frame: one DAgger round, then a fine-tune
   [ -d "$W/corr_$1" ] || .venv/bin/python -P scripts/record_corrections.py "$3" \
@@ -55,7 +54,6 @@ for b in t l; do
   train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
   correct "push_through_$b" transit_skill_mlp.yaml \
     "$W/runs/push_through_$b/checkpoints/step_0030000" "$data" "$(frame $b)"
-  to=models/push_barrier; [ "$b" = l ] && to="$W/models"
-  EXPORT_TO="$to" train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
+  train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
     "[$W/through_skills/align_$b, $W/demos_skills/align_$b]" "$(frame $b)"
 done

@@ -61,6 +61,7 @@ launch:
         param:
         - {name: skill, value: align_l}
         - {name: checkpoint, value: $(var models)/align_l}
+        - {name: execute_steps, value: 2}
 - node_container:
     if: $(var container)
     pkg: pacts_ros
