@@ -14,6 +14,8 @@ import rclpy
 import yaml
 from pacts_ros.nodes.component_container import find_component, parse_loads
 from pacts_ros.nodes.planner_node import parse_skills, step_order
+from pacts_ros.nodes.skill_node import EXECUTE_STEPS, SAMPLE_AHEAD_STEPS
+from pacts_ros.nodes.skill_runner import check_sample_ahead
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import BackgroundSpin
 from rclpy.executors import SingleThreadedExecutor
@@ -186,6 +188,9 @@ def test_shipped_launch_files_run_their_skills_on_shipped_checkpoints(tmp_path, 
     for skill in skills:
         assert params[skill]["skill"] == skill
         assert (shared_file(params[skill]["checkpoint"]) / "model.safetensors").is_file()
+        # the skill node's configure refuses a sample-ahead not below execute_steps
+        execute = params[skill].get("execute_steps", EXECUTE_STEPS)
+        check_sample_ahead(params[skill].get("sample_ahead_steps", SAMPLE_AHEAD_STEPS), execute)
 
 
 def test_robosuite_skills_file_ranks_the_objects_tallest_first(tmp_path):

@@ -52,6 +52,7 @@ launch:
         - {name: skill, value: align_t}
         - {name: checkpoint, value: $(var models)/align_t}
         - {name: execute_steps, value: 2}  # as evaluated: it re-decides every 2 steps
+        - {name: sample_ahead_steps, value: 1}  # below execute_steps
     - node: &align_l
         pkg: pacts_ros
         respawn: "true"
@@ -62,6 +63,7 @@ launch:
         - {name: skill, value: align_l}
         - {name: checkpoint, value: $(var models)/align_l}
         - {name: execute_steps, value: 2}
+        - {name: sample_ahead_steps, value: 1}
 - node_container:
     if: $(var container)
     pkg: pacts_ros

@@ -37,6 +37,8 @@ from pacts_ros.spin import spin_nodes
 LIVE = ("sampler_steps", "execute_steps", "sample_ahead_steps", "threshold", "lease_s")
 # Skills of one container compile one after another rather than thrash two cores together.
 _COMPILE_LOCK = threading.Lock()
+EXECUTE_STEPS = 8  # execute_steps' default
+SAMPLE_AHEAD_STEPS = 2  # sample_ahead_steps' default: 100 ms at 20 Hz covers a traced sample
 
 
 class SkillNode(LifecycleNode):
@@ -48,10 +50,9 @@ class SkillNode(LifecycleNode):
                                   read_only=True)
         declare(self, "sampler_steps", 0, "denoising steps per sample (0: the checkpoint's)",
                 bounds=(0, 1000))
-        declare(self, "execute_steps", 8,
+        declare(self, "execute_steps", EXECUTE_STEPS,
                 "actions of each chunk executed before the next sample", bounds=(1, 1024))
-        # Two steps (100 ms at 20 Hz) cover a traced sample on these CPUs.
-        declare(self, "sample_ahead_steps", 2,
+        declare(self, "sample_ahead_steps", SAMPLE_AHEAD_STEPS,
                 "observations before a chunk's rows run out to sample the next",
                 bounds=(0, 1024))
         self.threshold = declare(self, "threshold", 0.5, "a belief >= threshold is published "
