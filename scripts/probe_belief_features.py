@@ -15,6 +15,8 @@ it stops the skill (`--recorder-arg after=12` with `pacts segment --keep-after 1
         --representation '{observation: [{kind: goal_frame, block: t, goal: [400, 120, 0]}]}' \
         --representation '{observation: [{kind: goal_frame, block: t, goal: [400, 120, 0],
                            fine: [4.0, 0.05]}]}' --json docs/results/push_barrier_belief_probe.json
+(and the same for "(aligned l)" on the align_l datasets, goal [400, 400, 0]:
+docs/results/push_barrier_belief_probe_l.json)
 """
 
 import argparse
