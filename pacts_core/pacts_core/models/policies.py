@@ -130,8 +130,7 @@ class Policy(nn.Module):
         config.check_shapes()
         self.config = config
         self.encoder = build_encoder(config)
-        self.cond_dim = self.encoder.output_dim
-        """Width of the conditioning `encode` gives the backbone."""
+        self.cond_dim = self.encoder.output_dim  # width of what `encode` gives the backbone
 
     def forward(self, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
         """The training loss, as forward so that DistributedDataParallel syncs its gradients."""
