@@ -66,16 +66,24 @@ class Watcher(Node):
             if status.hardware_id == "sim_bridge":
                 self.bridge_diagnostics = {kv.key: kv.value for kv in status.values}
 
-    def send_goal(self, goal: str):
-        """Send an ExecuteGoal goal; returns (result future, feedback messages so far)."""
-        feedback: list[str] = []
-        sent = self.execute.send_goal_async(
-            ExecuteGoal.Goal(goal=goal), feedback_callback=lambda f: feedback.append(
-                (f.feedback.active_skill, f.feedback.message)))
-        assert wait_until(sent.done, timeout=10.0), "the goal was not answered"
-        handle = sent.result()
-        assert handle.accepted
-        return handle.get_result_async(), feedback
+    def send_goal(self, goal: str, stack: Process):
+        """Send an ExecuteGoal goal; returns (result future, feedback messages so far). A goal
+        response Fast DDS dropped (the planner's response writer had not yet matched our reader:
+        it warns "Failed to send goal response", ros2/rmw_fastrtps#842) is asked again once;
+        the second goal preempts the first, which the planner accepted."""
+        for attempt in range(2):
+            feedback: list[str] = []
+            sent = self.execute.send_goal_async(
+                ExecuteGoal.Goal(goal=goal), feedback_callback=lambda f, into=feedback: into.append(
+                    (f.feedback.active_skill, f.feedback.message)))
+            if wait_until(sent.done, timeout=10.0):
+                handle = sent.result()
+                assert handle.accepted
+                return handle.get_result_async(), feedback
+            said = stack.stdout + stack.stderr
+            if attempt or not any("Failed to send goal response" in line for line in said):
+                raise AssertionError("the goal was not answered; the stack said:\n"
+                                     + "\n".join(said[-60:]))
 
     def reset_scene(self) -> None:
         """A new scene and the planner's state back to the problem's (as compose-eval does)."""
@@ -132,11 +140,11 @@ def first_goal(watcher: Watcher, stack: Process, goal: str) -> list:
     pack skills miss a scene now and then (more often on a loaded machine): then, once, the
     scene is drawn again and the goal sent again, which must succeed."""
     wait_for_planner(watcher, stack)
-    result_future, feedback = watcher.send_goal(goal)
+    result_future, feedback = watcher.send_goal(goal, stack)
     assert wait_until(result_future.done, timeout=180.0, period=0.1), stack.stdout[-60:]
     if not result_future.result().result.success:
         watcher.reset_scene()
-        retry, more = watcher.send_goal(goal)
+        retry, more = watcher.send_goal(goal, stack)
         goal_ends(retry, 90.0, stack, more)
     return feedback
 
@@ -168,7 +176,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         assert waited and "not active yet: pack_green" in waited[0], feedback
 
         # 2. Chunks from a second publisher during a skill are dropped and counted.
-        result_future, feedback = watcher.send_goal("(packed blue)")
+        result_future, feedback = watcher.send_goal("(packed blue)", stack)
         assert wait_until(lambda: any(s == "pack_blue" for _, s in watcher.chunks), 30.0)
         start = time.monotonic()
         for _ in range(30):  # 1.5 s at 20 Hz
@@ -182,7 +190,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         assert "teleop" in watcher.bridge_diagnostics["dropped_from"]
 
         # 3. A skill killed mid-skill is respawned and its step retried: the goal succeeds.
-        result_future, feedback = watcher.send_goal("(packed red)")
+        result_future, feedback = watcher.send_goal("(packed red)", stack)
         assert wait_until(lambda: any(s == "pack_red" for _, s in watcher.chunks[-5:]), 30.0)
         os.killpg(pid_of(stack, "pack_red"), signal.SIGKILL)
         killed = time.monotonic()
@@ -195,7 +203,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
 
         # 4. The planner killed mid-skill: the skill stops within its lease, the arm holds,
         # and the planner the launcher starts again serves a goal to SUCCEEDED.
-        result_future, feedback = watcher.send_goal("(packed yellow)")
+        result_future, feedback = watcher.send_goal("(packed yellow)", stack)
         assert wait_until(lambda: any(s == "pack_yellow" for _, s in watcher.chunks[-3:]),
                           30.0)
         os.killpg(pid_of(stack, "planner"), signal.SIGKILL)
@@ -212,7 +220,7 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         # the new planner to say it is ready.
         assert wait_until(lambda: any(t > killed and m.startswith("ready")
                                       for t, m in watcher.statuses), timeout=60.0)
-        result_future, feedback = watcher.send_goal("(packed yellow)")
+        result_future, feedback = watcher.send_goal("(packed yellow)", stack)
         goal_ends(result_future, 90.0, stack, feedback)
     finally:
         stack.interrupt(timeout=60.0)
