@@ -106,6 +106,9 @@ def test_keep_after_extends_each_segment_past_its_end_within_the_episode(setup):
             tail = got["observation.predicates"][segment.end - segment.start:]
             assert len(tail) > 1
             assert tail[:, domain.index(f"(packed {skill.removeprefix('pack_')})")].all()
+            # ... and marked, so that training gives their actions (the next skill's) no loss
+            np.testing.assert_array_equal(got["after_end"][:, 0],
+                                          got["source.frame_index"][:, 0] > segment.end)
     with pytest.raises(ValueError, match="keep_after must be >= 0"):
         write_skill_datasets(ds, domain, labelling, base / "skills_bad", skills=list(skills),
                              keep_after=-1)

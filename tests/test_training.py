@@ -57,6 +57,18 @@ def test_windows_mask_what_an_interruption_makes_unlearnable():
     assert "action_is_pad" not in unmarked[0]  # nothing marked: batches stay as they were
 
 
+def test_windows_give_frames_past_the_skills_end_no_action_loss_and_keep_their_beliefs():
+    t = np.arange(6, dtype=np.float32)[:, None]
+    kept = EpisodeArrays(state=t, action=t, predicates=t >= 3, after_end=t[:, 0] >= 4)
+    identity = MinMaxNormalizer(np.array([-1.0]), np.array([1.0]))
+    windows = WindowDataset([kept], 2, 3, identity, identity)
+    assert not windows[1]["action_is_pad"].any()  # actions 1, 2, 3
+    assert windows[2]["action_is_pad"].tolist() == [False, False, True]  # 2, 3, then 4
+    assert windows[4]["action_is_pad"].all()  # a window past the end learns no action
+    # The skill's effects hold past its end: every window, from before or after, learns them.
+    assert not any(windows[i]["predicates_is_pad"].any() for i in range(6))
+
+
 def test_normalizer_maps_limits_to_unit_range_and_back():
     values = np.array([[0.0, 5.0, 2.0], [10.0, 5.0, 4.0]], dtype=np.float32)
     norm = MinMaxNormalizer.fit(values)

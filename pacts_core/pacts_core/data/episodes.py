@@ -7,6 +7,7 @@ import numpy as np
 from pacts_core.data.windows import EpisodeArrays
 
 INTERRUPTION_KEY = "interruption"  # written by the toolkit for interrupted attempts
+AFTER_END_KEY = "after_end"  # written by the toolkit for frames kept past a segment's end
 
 
 @dataclass
@@ -26,6 +27,10 @@ def _names(features: dict, key: str) -> list[str]:
     if isinstance(names, dict):  # LeRobot allows {"axes": [...]} as names
         names = next(iter(names.values()), [])
     return [str(n) for n in names]
+
+
+def _marks(frames: dict, features: dict, key: str) -> np.ndarray | None:
+    return np.asarray(frames[key], dtype=bool).reshape(-1) if key in features else None
 
 
 def load_episodes(
@@ -57,11 +62,8 @@ def load_episodes(
                     else None
                 ),
                 images=dataset.frames(i, image_key) if image_key is not None else None,
-                interruption=(
-                    np.asarray(frames[INTERRUPTION_KEY], dtype=bool).reshape(-1)
-                    if INTERRUPTION_KEY in features
-                    else None
-                ),
+                interruption=_marks(frames, features, INTERRUPTION_KEY),
+                after_end=_marks(frames, features, AFTER_END_KEY),
             )
         )
         tasks.extend(t for t in dataset.tasks_of(i) if t not in tasks)

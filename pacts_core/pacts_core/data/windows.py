@@ -1,7 +1,8 @@
 """Windowed training samples: (observation history, x = a_t..a_{t+H-1}, z = p_{t+1}..p_{t+H}),
 plus the loss masks `action_is_pad` and `predicates_is_pad` [H] where episodes mark frames of
-an interruption: their actions are not the skill's, and a window from before the interruption
-cannot foresee it (only windows from within it learn its predicates)."""
+an interruption (their actions are not the skill's, and a window from before the interruption
+cannot foresee it: only windows from within it learn its predicates) or frames after the
+skill's end (their actions are the next skill's; their predicates are the skill's effects)."""
 
 from dataclasses import dataclass
 
@@ -25,12 +26,14 @@ class EpisodeArrays:
     """[T, H, W, 3] uint8 camera frames."""
     interruption: np.ndarray | None = None
     """[T] bool: frames of an interruption (an interrupted attempt's last frames)."""
+    after_end: np.ndarray | None = None
+    """[T] bool: frames past the skill's end (a completed segment's kept-after frames)."""
 
     def __post_init__(self):
         t = len(self.state)
         if t == 0:
             raise ValueError("episode has no frames")
-        for name in ("action", "predicates", "images", "interruption"):
+        for name in ("action", "predicates", "images", "interruption", "after_end"):
             value = getattr(self, name)
             if value is not None and len(value) != t:
                 raise ValueError(f"episode {name} has {len(value)} frames, state has {t}")
@@ -74,15 +77,8 @@ class WindowDataset(torch.utils.data.Dataset):
             if has_images[0]
             else None
         )
-        marks = [
-            np.zeros(len(e.state), bool) if e.interruption is None else e.interruption
-            for e in episodes
-        ]
-        self.interruption = (
-            torch.from_numpy(np.concatenate(marks).astype(bool))
-            if any(m.any() for m in marks)
-            else None
-        )
+        self.interruption = self._marks(episodes, "interruption")
+        self.no_action = self._marks(episodes, "interruption", "after_end")
         lengths = np.array([len(e.state) for e in episodes])
         starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         frame_start = np.repeat(starts, lengths)
@@ -106,6 +102,18 @@ class WindowDataset(torch.utils.data.Dataset):
         self.action_windows = self.action_normalizer.normalize(torch.from_numpy(windows))
 
     @staticmethod
+    def _marks(episodes: list[EpisodeArrays], *names: str) -> torch.Tensor | None:
+        """[N] bool over all frames: marked by any of `names`; None where no frame is."""
+        marks = np.zeros(sum(len(e.state) for e in episodes), bool)
+        start = 0
+        for e in episodes:
+            for name in names:
+                if getattr(e, name) is not None:
+                    marks[start : start + len(e.state)] |= getattr(e, name).astype(bool)
+            start += len(e.state)
+        return torch.from_numpy(marks) if marks.any() else None
+
+    @staticmethod
     def _clamped(base, start, length, offsets) -> np.ndarray:
         local = (base - start)[:, None] + offsets[None, :]
         return start[:, None] + np.clip(local, 0, length[:, None] - 1)
@@ -121,8 +129,10 @@ class WindowDataset(torch.utils.data.Dataset):
         }
         if self.predicates is not None:
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
+        if self.no_action is not None:
+            batch["action_is_pad"] = self.no_action[self.action_index[idx]]
+            batch["predicates_is_pad"] = torch.zeros_like(batch["action_is_pad"])
         if self.interruption is not None:
-            batch["action_is_pad"] = self.interruption[self.action_index[idx]]
             before = ~self.interruption[self.obs_index[idx, -1]][:, None]
             batch["predicates_is_pad"] = self.interruption[self.predicate_index[idx]] & before
         if self.images is not None:

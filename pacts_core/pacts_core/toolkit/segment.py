@@ -35,6 +35,7 @@ SOURCE_FEATURES = {
 SKILL_INDEX_FEATURE = "skill_index"
 INTERRUPTION_FEATURE = "interruption"
 INTERRUPTION_SPEC = {"dtype": "bool", "shape": [1], "names": None}
+AFTER_END_FEATURE = "after_end"  # frames a completed segment keeps past its end (keep_after)
 INTERRUPTION_FRAMES = 8  # frames of an interruption an attempt keeps, for the beliefs to learn it
 
 
@@ -281,7 +282,9 @@ def write_skill_datasets(
     training gives their actions no loss and lets only windows from within them learn them.
     `keep_after`: a completed segment also keeps up to this many frames after its end (the
     demonstrator moving on, its effects holding), so a skill learns what holds once it is done
-    from states past its end, which the executor sees before it stops the skill.
+    from states past its end, which the executor sees before it stops the skill; those frames
+    are marked `after_end`: their actions are the demonstrator's next skill's, so training gives
+    them no loss (the beliefs keep theirs).
 
     Skills with no segment get no dataset. Returns skill -> dataset root."""
     if keep_after < 0:
@@ -291,11 +294,18 @@ def write_skill_datasets(
         {s.skill for segs in labelling.segments.values() for s in segs}, key=skills.index
     )
     _check_inputs(ds, labels_feature, [output_dir / s for s in found])
-    replaced = {labels_feature, SKILL_INDEX_FEATURE, INTERRUPTION_FEATURE, *SOURCE_FEATURES}
+    replaced = {
+        labels_feature,
+        SKILL_INDEX_FEATURE,
+        INTERRUPTION_FEATURE,
+        AFTER_END_FEATURE,
+        *SOURCE_FEATURES,
+    }
     keys = list(copied_features(ds, replaced))
     features = copied_features(ds, replaced)
     features[labels_feature] = labels_spec(domain)
     features[INTERRUPTION_FEATURE] = INTERRUPTION_SPEC
+    features[AFTER_END_FEATURE] = INTERRUPTION_SPEC
     features.update(SOURCE_FEATURES)
     writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
     try:
@@ -314,6 +324,7 @@ def write_skill_datasets(
                 extra = {
                     labels_feature: labels[segment.start : stop],
                     INTERRUPTION_FEATURE: frames >= first,
+                    AFTER_END_FEATURE: frames > segment.end,
                     **_source_columns(episode, segment.start, stop),
                 }
                 source.copy_span(
