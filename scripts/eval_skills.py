@@ -117,9 +117,11 @@ def main() -> int:
                         "planner does, when the skill's own beliefs do (then the arm goes "
                         "home, where the env has a home motion, and the oracle judges)")
     parser.add_argument("--hold", type=int, default=2,
-                        help="steps the effects must hold to end an episode; beliefs are scored "
-                        "up to there (over the graph the planner takes an effect about 9 steps "
-                        "after the simulator, so --hold 10 scores the window it reads)")
+                        help="steps the oracle must show the effects to end an episode (with "
+                        "--stop-on beliefs: samples running whose beliefs show them, as the "
+                        "planner's debounce counts); beliefs are scored up to there (over the "
+                        "graph the planner takes an effect about 9 steps after the simulator, "
+                        "so --hold 10 scores the window it reads)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     if args.hold < 1:

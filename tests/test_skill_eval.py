@@ -16,6 +16,7 @@ from pacts_core.evaluation.skill_eval import (
     perturbation_summary,
     run_skill_chain,
     run_skill_episode,
+    run_skill_from,
 )
 from sim_bridge.envs.push_barrier import through_start_options
 from sim_bridge.experts.cube_packing import CubePackingExpert
@@ -165,6 +166,37 @@ def test_stopping_on_beliefs_fails_a_skill_that_never_believes_it_is_done():
     assert evaluate(ButtonPresser(), stop_on_beliefs=True)["success_rate"] == 1.0
     silent = evaluate(ButtonPresser(beliefs="silent"), stop_on_beliefs=True)
     assert silent["success_rate"] == 0.0
+
+
+class Claimer:
+    """Stands still and claims the barrier open in the samples `pattern` marks (cycled)."""
+
+    skill, n_obs_steps, horizon = "open_barrier", 2, 8
+
+    def __init__(self, pattern: list[bool]):
+        self.pattern, self.calls = pattern, 0
+
+    def sample(self, history, seed=None):
+        claim = self.pattern[self.calls % len(self.pattern)]
+        self.calls += 1
+        beliefs = np.zeros((self.horizon, 5))
+        beliefs[:, 0] = float(claim)  # (barrier_open), the env's first atom
+        return np.repeat(history[-1][None, :2], self.horizon, 0), beliefs
+
+
+def test_stopping_on_beliefs_counts_samples_as_the_planners_debounce_does():
+    """The planner debounces row 0 of each sample (RosSkillHandle.beliefs): a claim that one
+    sample makes in every row, and the next does not repeat, never ends the step."""
+    env = gym.make(ENV_ID)
+    obs, _ = env.reset(seed=0)
+    steady = run_skill_from(env, obs, Claimer([True]), EFFECTS, 0, max_steps=40,
+                            execute_steps=4, hold=2, stop_on_beliefs=True)
+    assert steady.believed_done and steady.steps == 5  # row 0 of the 1st and the 2nd sample
+    assert not steady.success  # the oracle judges: the barrier never opened
+    obs, _ = env.reset(seed=0)
+    flicker = run_skill_from(env, obs, Claimer([True, False]), EFFECTS, 0, max_steps=40,
+                             execute_steps=4, hold=2, stop_on_beliefs=True)
+    assert not flicker.believed_done and flicker.steps == 40
 
 
 class ScriptedPacker:

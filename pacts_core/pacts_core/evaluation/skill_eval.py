@@ -1,7 +1,8 @@
 """One learned skill, alone, from start states where it applies: success and belief quality.
 
 The skill runs in receding horizon (sample a chunk, execute a prefix, re-observe) until the
-oracle shows its PDDL effects for `hold` consecutive steps, or `max_steps` pass.
+oracle shows its PDDL effects for `hold` consecutive steps (or, stopping on beliefs, its
+beliefs do in `hold` samples running), or `max_steps` pass.
 """
 
 from collections import deque
@@ -32,6 +33,8 @@ class SkillEpisode:
     """What the env answered to the perturbation."""
     best_coverage: dict[str, float] | None = None
     """Per block, the highest goal coverage any step reached, where the env reports one."""
+    believed_done: bool = False
+    """The skill's own beliefs ended it (`stop_on_beliefs`)."""
 
 
 def samples_against_expert(policy, states: np.ndarray, actions: np.ndarray, t: int,
@@ -108,9 +111,8 @@ def run_skill_episode(
     )
     if not (stop_on_beliefs and hasattr(env.unwrapped, "home_path")):
         return episode
-    targets = effect_targets_of(belief_names(env, policy), effects)
-    if len(episode.beliefs) >= hold and all(
-            effects_hold(b >= 0.5, targets) for b in episode.beliefs[-hold:]):
+    if episode.believed_done:
+        targets = effect_targets_of(belief_names(env, policy), effects)
         episode.success = effects_hold(go_home(env)[1]["predicates"], targets)
     return episode
 
@@ -136,7 +138,8 @@ def run_skill_from(
 ) -> SkillEpisode:
     """Runs the skill from the env's current state (`obs`), without a reset. It ends when the
     oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
-    beliefs (>= 0.5) do, as the planner's executor ends a step; `success` is the oracle's.
+    beliefs (>= 0.5) do in `hold` samples running, as the planner's executor ends a step (it
+    debounces row 0 of each sample, RosSkillHandle.beliefs); `success` is the oracle's.
     `perturb` = (step, kind): after that many steps the env's perturbation `kind` is applied
     (wherever that falls in the executed chunk) and the skill goes on from the changed state."""
     targets = effect_targets(env, effects)
@@ -168,13 +171,15 @@ def run_skill_from(
                 if "perturbed_at" in landed:
                     obs, info = env.unwrapped.observe()
                     history[-1] = obs
-            seen, wanted = ((chunk_beliefs[k] >= 0.5, believed_targets) if stop_on_beliefs
-                            else (info["predicates"], targets))
-            held = held + 1 if effects_hold(seen, wanted) else 0
+            if not stop_on_beliefs:
+                held = held + 1 if effects_hold(info["predicates"], targets) else 0
+            elif k == 0:  # one reading per sample, its row 0: what the planner debounces
+                held = held + 1 if effects_hold(chunk_beliefs[0] >= 0.5, believed_targets) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
                 return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle),
-                                    best_coverage=best or None, **landed)
+                                    best_coverage=best or None, believed_done=stop_on_beliefs,
+                                    **landed)
             if steps >= max_steps:
                 break
     return SkillEpisode(False, steps, np.array(beliefs), np.array(oracle),
