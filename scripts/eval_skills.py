@@ -122,10 +122,15 @@ def main() -> int:
                         "planner's debounce counts); beliefs are scored up to there (over the "
                         "graph the planner takes an effect about 9 steps after the simulator, "
                         "so --hold 10 scores the window it reads)")
+    parser.add_argument("--belief-samples", type=int, default=1,
+                        help="joint samples per decision whose beliefs are averaged (the skill "
+                        "node's belief_samples); the actions are the first sample's")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     if args.hold < 1:
         parser.error(f"--hold must be >= 1 step, got {args.hold}")
+    if args.belief_samples < 1:
+        parser.error(f"--belief-samples must be >= 1, got {args.belief_samples}")
     env_id, skills_of, max_steps = ENVS[args.env]
     allowed = {"robosuite_pick_place": ("scene", "full")}
     if args.start not in allowed.get(args.env, ("scene",)):
@@ -146,6 +151,7 @@ def main() -> int:
     for skill in args.skills or skills:
         effects, options = skills[skill]
         policy = load_policy(args.models / skill, compile="trace")
+        policy.set_belief_samples(args.belief_samples)
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))
         result = evaluate_skill(env_id, policy, effects, seeds, options,
                                 max_steps=args.max_steps or max_steps,
@@ -189,6 +195,8 @@ CHAIN_ORDERS = {"cube_packing": cube_chain, "robosuite_pick_place": pick_place_c
 
 def eval_chains(args, env_id: str, skills: dict, max_steps: int) -> int:
     policies = {s: load_policy(args.models / s, compile="trace") for s in skills}
+    for policy in policies.values():
+        policy.set_belief_samples(args.belief_samples)
     effects = {s: skills[s][0] for s in skills}
     env = gym.make(env_id)
     chains = []

@@ -52,6 +52,23 @@ def test_batched_sampling_matches_shapes_and_traced_backbone_matches_eager(which
     assert ea.shape == (3, 16, 2) and eb.shape == (3, 16, 2)
 
 
+def test_belief_samples_average_the_beliefs_of_copies_and_act_on_the_first(factored_checkpoint):
+    policy = load_policy(factored_checkpoint)
+    obs = np.stack([OBS, OBS + 0.5])  # two observations, 3 copies of each
+    copies = np.repeat(obs, 3, axis=0)
+    direct_actions, direct_beliefs = policy.sample(copies, seed=4)
+    policy.set_belief_samples(3)
+    actions, beliefs = policy.sample(obs, seed=4)
+    assert actions.shape == (2, 16, 2) and beliefs.shape == (2, 16, 2)
+    np.testing.assert_allclose(actions, direct_actions[[0, 3]], atol=1e-6)
+    np.testing.assert_allclose(beliefs, direct_beliefs.reshape(2, 3, 16, 2).mean(1), atol=1e-6)
+    assert not np.allclose(beliefs[0], direct_beliefs[0])  # the copies' beliefs differ
+    single_actions, single_beliefs = policy.sample(OBS, seed=4)
+    assert single_actions.shape == (16, 2) and single_beliefs.shape == (16, 2)
+    with pytest.raises(ValueError, match="belief_samples must be >= 1"):
+        policy.set_belief_samples(0)
+
+
 def test_resume_continues_the_same_run(tmp_path):
     straight = tiny_trainer(tmp_path / "straight", steps=16)
     straight.fit()

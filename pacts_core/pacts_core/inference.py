@@ -47,6 +47,7 @@ class SkillPolicy:
             else len(self.representation.state_names)
         )
         self.image_shape = self.config.observation.image_shape
+        self.belief_samples = 1  # joint samples per call whose beliefs are averaged
 
     @property
     def device(self) -> torch.device:
@@ -54,6 +55,13 @@ class SkillPolicy:
 
     def set_sampler_steps(self, steps: int) -> None:
         self.policy.set_inference_steps(steps)
+
+    def set_belief_samples(self, samples: int) -> None:
+        """Each call draws `samples` joint samples in one batch: the beliefs are their mean (a
+        Monte-Carlo estimate of each atom's probability), the actions the first sample's."""
+        if samples < 1:
+            raise ValueError(f"belief_samples must be >= 1, got {samples}")
+        self.belief_samples = samples
 
     def compile(self, mode: str = "trace", warm_up: int = 0) -> None:
         """Speeds up sampling: 'trace' freezes the backbone with TorchScript (cheap, ~1.5-2x at
@@ -113,21 +121,27 @@ class SkillPolicy:
             images = np.asarray(images)
         self.check_observation(state, images)
         single = state.ndim == 2
-        state = state[None] if single else state
+        if single:
+            state, images = state[None], None if images is None else images[None]
+        n = self.belief_samples if self.policy.has_beliefs else 1
+        if n > 1:  # copies of one observation lie next to each other: [o0, o0, .., o1, o1, ..]
+            state = np.repeat(state, n, axis=0)
+            images = None if images is None else np.repeat(images, n, axis=0)
         device = self.device
         features = torch.from_numpy(self.representation.state_features(state)).to(device)
         batch = {"state": self.state_normalizer.normalize(features)}
         if images is not None:
-            batch["images"] = torch.from_numpy(images if not single else images[None]).to(device)
+            batch["images"] = torch.from_numpy(images).to(device)
         # Noise from a CPU generator: a seed gives the same samples on every device.
         generator = torch.Generator().manual_seed(seed) if seed is not None else None
         actions, beliefs = self.policy.sample(batch, generator)
         if actions is not None:
-            actions = self.action_normalizer.unnormalize(actions).cpu().numpy()
-            actions = self.representation.decode_actions(actions, state[:, -1])
+            actions = self.action_normalizer.unnormalize(actions[::n]).cpu().numpy()
+            actions = self.representation.decode_actions(actions, state[::n, -1])
             actions = actions[0] if single else actions
         if beliefs is not None:
             beliefs = beliefs.cpu().numpy()
+            beliefs = beliefs.reshape(-1, n, *beliefs.shape[1:]).mean(1)
             beliefs = beliefs[0] if single else beliefs
         return actions, beliefs
 
