@@ -81,8 +81,13 @@ def test_skill_node_parameters_take_effect_or_are_refused_with_a_reason(ros_cont
         assert node.get_name() == "pack_red" and node.skill == "pack_red"
         assert node.runner is None  # the model loads on configure, not at construction
         assert node.set_parameters([Parameter("execute_steps", value=6)])[0].successful
+        assert node.set_parameters([Parameter("belief_samples", value=4)])[0].successful
         assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
         assert node.runner.execute_steps == 6  # a value set before configure is what it uses
+        assert node.runner.policy.belief_samples == 4
+        assert node.set_parameters([Parameter("belief_samples", value=2)])[0].successful
+        assert node.runner.policy.belief_samples == 2  # live
+        assert refused(node, "belief_samples", 0)  # below the descriptor's range
         assert "read-only" in refused(node, "checkpoint", "models/cube_packing/pack_blue")
         assert "execute_steps must be in [1, 16], got 17" in refused(node, "execute_steps", 17)
         assert refused(node, "threshold", 1.5)  # outside the descriptor's range

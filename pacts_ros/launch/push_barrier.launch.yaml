@@ -53,6 +53,7 @@ launch:
         - {name: checkpoint, value: $(var models)/align_t}
         - {name: execute_steps, value: 2}  # as evaluated: it re-decides every 2 steps
         - {name: sample_ahead_steps, value: 1}  # below execute_steps
+        - {name: belief_samples, value: 8}  # averaged beliefs: fewer false stops (docs/ros.md)
     - node: &align_l
         pkg: pacts_ros
         respawn: "true"
@@ -64,6 +65,7 @@ launch:
         - {name: checkpoint, value: $(var models)/align_l}
         - {name: execute_steps, value: 2}
         - {name: sample_ahead_steps, value: 1}
+        - {name: belief_samples, value: 8}
 - node_container:
     if: $(var container)
     pkg: pacts_ros

@@ -34,7 +34,8 @@ from pacts_ros.params import THRESHOLD_BOUNDS, apply_changes, declare
 from pacts_ros.paths import shared_file
 from pacts_ros.spin import spin_nodes
 
-LIVE = ("sampler_steps", "execute_steps", "sample_ahead_steps", "threshold", "lease_s")
+LIVE = ("sampler_steps", "belief_samples", "execute_steps", "sample_ahead_steps", "threshold",
+        "lease_s")
 # Skills of one container compile one after another rather than thrash two cores together.
 _COMPILE_LOCK = threading.Lock()
 EXECUTE_STEPS = 8  # execute_steps' default
@@ -50,6 +51,8 @@ class SkillNode(LifecycleNode):
                                   read_only=True)
         declare(self, "sampler_steps", 0, "denoising steps per sample (0: the checkpoint's)",
                 bounds=(0, 1000))
+        declare(self, "belief_samples", 1, "joint samples per decision, drawn in one batch: "
+                "the beliefs published are their mean, the actions the first's", bounds=(1, 256))
         declare(self, "execute_steps", EXECUTE_STEPS,
                 "actions of each chunk executed before the next sample", bounds=(1, 1024))
         declare(self, "sample_ahead_steps", SAMPLE_AHEAD_STEPS,
@@ -89,6 +92,7 @@ class SkillNode(LifecycleNode):
         try:
             self.runner = load_runner(self.checkpoint, self.device,
                                       self.get_parameter("sampler_steps").value,
+                                      self.get_parameter("belief_samples").value,
                                       self.get_parameter("execute_steps").value,
                                       self.get_parameter("sample_ahead_steps").value)
         except Exception as exc:  # rclpy would turn it into a silent ERROR transition
@@ -160,6 +164,8 @@ class SkillNode(LifecycleNode):
             self.runner.execute_steps, self.runner.sample_ahead = execute_steps, sample_ahead
             if changes.get("sampler_steps", 0) > 0:
                 self.runner.policy.set_sampler_steps(changes["sampler_steps"])
+            if "belief_samples" in changes:
+                self.runner.policy.set_belief_samples(changes["belief_samples"])
         self.threshold = changes.get("threshold", self.threshold)
         self.lease_s = changes.get("lease_s", self.lease_s)
 
@@ -256,12 +262,13 @@ class SkillNode(LifecycleNode):
             DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[status]))
 
 
-def load_runner(checkpoint: str, device: str, sampler_steps: int, execute_steps: int,
-                sample_ahead: int) -> SkillRunner:
+def load_runner(checkpoint: str, device: str, sampler_steps: int, belief_samples: int,
+                execute_steps: int, sample_ahead: int) -> SkillRunner:
     """The skill's receding-horizon loop on its checkpoint, warmed up; raises what is wrong."""
     policy = load_policy(shared_file(checkpoint), device=device)
     if sampler_steps > 0:
         policy.set_sampler_steps(sampler_steps)
+    policy.set_belief_samples(belief_samples)
     if policy.predicate_names == [] or policy.config.approach not in ("pacts",):
         raise ValueError(f"checkpoint {checkpoint} is a '{policy.config.approach}' policy; "
                          "skill_node runs PACTS skills (actions and beliefs)")
