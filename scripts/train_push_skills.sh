@@ -10,7 +10,9 @@
 # then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
 # 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
 # align_t and align_l are this recipe's (PACTS with beliefs_follow_actions and a belief
-# encoder, 20 000 steps; 19 and 17 of 40 validation starts).
+# encoder, 20 000 + 10 000 steps, the goal frame with its `fine` channels, on alignment demonstrations
+# that go on 12 steps past alignment, segmented keeping those frames: their actions get no loss,
+# their beliefs do; models/push_barrier/MODEL_CARD.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -22,17 +24,22 @@ export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 P=.venv/bin/pacts
 [ -d "$W/demos" ] || $P record-demos --env push_barrier --out "$W/demos" --episodes 300 --seed 2000 \
   --recorder-arg close_barrier_late=0.5 --recorder-arg close_barrier_early=0.5
-[ -d "$W/through" ] || $P record-demos --env push_barrier --out "$W/through" --episodes 2000 \
-  --seed 50000 --recorder-arg start=through
+[ -d "$W/through_after" ] || $P record-demos --env push_barrier --out "$W/through_after" \
+  --episodes 2000 --seed 50000 --recorder-arg start=through --recorder-arg after=12
 [ -d "$W/transit" ] || $P record-demos --env push_barrier --out "$W/transit" --episodes 2400 \
   --seed 60000 --recorder-arg start=transit
-for d in demos through transit; do  # a demo ends the step its last block is aligned
+for d in demos transit; do  # a demo ends the step its last block is aligned
   [ -d "$W/${d}_skills" ] || $P segment "$W/$d" --pddl pddl/push_barrier \
     --from-oracle observation.predicates --output-dir "$W/${d}_skills" --min-hold 1
 done
-frame() {  # the goal frame of block $1 (PushBarrierLayout.goal_poses)
+for d in demos through_after; do  # the align skills' data: 12 frames past each segment's end
+  [ -d "$W/${d}_keep12_skills" ] || $P segment "$W/$d" --pddl pddl/push_barrier \
+    --from-oracle observation.predicates --output-dir "$W/${d}_keep12_skills" --min-hold 1 \
+    --keep-after 12
+done
+frame() {  # the goal frame of block $1 (PushBarrierLayout.goal_poses); $2: more of its fields
   local y=120.0; [ "$1" = l ] && y=400.0
-  echo "representation={action: {kind: delta, reference: [agent_x, agent_y]}, observation: [{kind: goal_frame, block: $1, goal: [400.0, $y, 0.0]}]}"
+  echo "representation={action: {kind: delta, reference: [agent_x, agent_y]}, observation: [{kind: goal_frame, block: $1, goal: [400.0, $y, 0.0]${2:-}}]}"
 }
 train() {  # skill config steps dataset [--set overrides]
   $P train --config "configs/push_barrier/$2" --set dataset="$4" output="$W/runs/$1" skill="$1" \
@@ -54,6 +61,11 @@ for b in t l; do
   train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
   correct "push_through_$b" transit_skill_mlp.yaml \
     "$W/runs/push_through_$b/checkpoints/step_0030000" "$data" "$(frame $b)"
-  train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" \
-    "[$W/through_skills/align_$b, $W/demos_skills/align_$b]" "$(frame $b)"
+  data="$W/through_after_keep12_skills/align_$b, $W/demos_keep12_skills/align_$b"
+  train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" "[$data]" "$(frame $b ", fine: [4.0, 0.05]")"
+  # 10 000 more steps at lr 3e-4 from those weights (18 / 40 against 10 / 40 for the T)
+  $P train --config configs/push_barrier/align_skill_mlp.yaml --set dataset="[$data]" \
+    output="$W/runs/align_${b}_more" skill="align_$b" train.steps=10000 train.lr=3e-4 \
+    init="$W/runs/align_$b/last" "$(frame $b ", fine: [4.0, 0.05]")"
+  $P export "$W/runs/align_${b}_more/last" "models/push_barrier/align_$b"
 done

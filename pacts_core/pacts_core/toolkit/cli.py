@@ -110,7 +110,8 @@ def register_segment(subparsers) -> None:
     )
     parser.add_argument(
         "--keep-after", type=int, default=0, metavar="FRAMES",
-        help="each completed segment also keeps up to FRAMES frames after its end",
+        help="each completed segment also keeps up to FRAMES frames after its end, marked "
+        "after_end (their actions get no loss in training, their beliefs do)",
     )
     parser.set_defaults(func=_run(_segment))
 
