@@ -152,3 +152,20 @@ def test_monitor_protects_what_later_steps_and_the_goal_need(cubes, cube_planner
     assert second.during.true == {"(packed red)"} and second.during.false == frozenset()
     # pack sets every atom of its own precondition, so nothing of it is protected while it runs.
     assert len(first.own) == 0 and len(second.own) == 0
+
+
+def test_the_push_barrier_skills_file_takes_one_block_through_and_aligned_before_the_other():
+    """As the whole-scene demonstrations do: a block left just past the gap lies in the other's way.
+    The file's `order` ranks give that plan whatever order the actions are listed in."""
+    from pacts_ros.nodes.planner_node import parse_skills, step_order
+
+    skills = parse_skills(str(PDDL.parent / "pacts_ros" / "config" / "push_barrier_skills.yaml"))
+    problem = load("push_barrier")
+    goal = problem.parse_goal("(and (aligned t) (aligned l))")
+    actions = [spec["action"] for spec in skills.values()]
+    ranked = [skills[s]["action"] for s in step_order(skills)]
+    for listed in (actions, actions[::-1], sorted(actions)):
+        plan = Planner(problem=problem, actions=listed, step_order=ranked).plan(
+            problem.initial_state, goal)
+        assert [a.name for a in plan] == ["(open_barrier)", "(push_through t)", "(align t)",
+                                          "(push_through l)", "(align l)"], listed
