@@ -25,7 +25,11 @@ def test_the_bridge_publishes_the_panda_state_and_the_oracle(bridge):
     assert "'eef_x', 'eef_y', 'eef_z', 'eef_yaw', 'finger_opening', 'milk_x'" in out
     out = cli("topic", "echo", "/oracle/predicates", *once, "--field", "names").stdout
     assert "'(grasped milk)'" in out and "'(in_bin can)'" in out and "'(gripper_empty)'" in out
-    hz = cli("topic", "hz", "/observation", "--window", "20", "--duration", "3").stdout
+    for _ in range(2):  # a fresh CLI node on a loaded machine may not discover it in time
+        hz = cli("topic", "hz", "/observation", "--window", "20", "--duration", "3").stdout
+        if "average rate:" in hz:
+            break
+    assert "average rate:" in hz, hz
     rate = float(hz.split("average rate:")[-1].split()[0])
     assert 15.0 < rate < 25.0, hz  # 20 Hz; a loaded CI machine may run a little behind
 
