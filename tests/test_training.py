@@ -66,7 +66,7 @@ def test_windows_give_frames_past_the_skills_end_no_action_loss_and_keep_their_b
     assert windows[2]["action_is_pad"].tolist() == [False, False, True]  # 2, 3, then 4
     assert windows[4]["action_is_pad"].all()  # a window past the end learns no action
     # The skill's effects hold past its end: every window, from before or after, learns them.
-    assert not any(windows[i]["predicates_is_pad"].any() for i in range(6))
+    assert not any("predicates_is_pad" in windows[i] for i in range(6))
 
 
 def test_normalizer_maps_limits_to_unit_range_and_back():

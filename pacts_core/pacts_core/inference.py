@@ -141,7 +141,8 @@ class SkillPolicy:
             actions = actions[0] if single else actions
         if beliefs is not None:
             beliefs = beliefs.cpu().numpy()
-            beliefs = beliefs.reshape(-1, n, *beliefs.shape[1:]).mean(1)
+            if n > 1:
+                beliefs = beliefs.reshape(-1, n, *beliefs.shape[1:]).mean(1)
             beliefs = beliefs[0] if single else beliefs
         return actions, beliefs
 

@@ -131,7 +131,6 @@ class WindowDataset(torch.utils.data.Dataset):
             batch["predicates"] = self.predicates[self.predicate_index[idx]]
         if self.no_action is not None:
             batch["action_is_pad"] = self.no_action[self.action_index[idx]]
-            batch["predicates_is_pad"] = torch.zeros_like(batch["action_is_pad"])
         if self.interruption is not None:
             before = ~self.interruption[self.obs_index[idx, -1]][:, None]
             batch["predicates_is_pad"] = self.interruption[self.predicate_index[idx]] & before

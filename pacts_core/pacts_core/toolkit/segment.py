@@ -34,7 +34,7 @@ SOURCE_FEATURES = {
 }
 SKILL_INDEX_FEATURE = "skill_index"
 INTERRUPTION_FEATURE = "interruption"
-INTERRUPTION_SPEC = {"dtype": "bool", "shape": [1], "names": None}
+FRAME_MARK_SPEC = {"dtype": "bool", "shape": [1], "names": None}  # one flag per frame
 AFTER_END_FEATURE = "after_end"  # frames a completed segment keeps past its end (keep_after)
 INTERRUPTION_FRAMES = 8  # frames of an interruption an attempt keeps, for the beliefs to learn it
 
@@ -304,8 +304,8 @@ def write_skill_datasets(
     keys = list(copied_features(ds, replaced))
     features = copied_features(ds, replaced)
     features[labels_feature] = labels_spec(domain)
-    features[INTERRUPTION_FEATURE] = INTERRUPTION_SPEC
-    features[AFTER_END_FEATURE] = INTERRUPTION_SPEC
+    features[INTERRUPTION_FEATURE] = FRAME_MARK_SPEC
+    features[AFTER_END_FEATURE] = FRAME_MARK_SPEC
     features.update(SOURCE_FEATURES)
     writers = {s: open_writer(ds, output_dir / s, features, video) for s in found}
     try:
