@@ -64,15 +64,22 @@ def cube_skills():
                            f"(holding {c})": False}, starts(c)) for c in COLORS}
 
 
-def push_skills():
+def push_skills(start: str = "scene"):
     """open_barrier from a fresh scene; push_through_<b> with the barrier open and the block on
     the start side; align_<b> from `through` starts (the block just past the gap: what an
-    alignment skill meets after a transit)."""
+    alignment skill meets after a transit), with `start` "closed" the barrier closed (what a
+    closing mid-plan leaves it)."""
+    def align_starts(block):
+        def options(seed: int) -> dict:
+            return through_start_options(block, seed) | (
+                {"barrier_open": False} if start == "closed" else {})
+        return options
+
     skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
     for b in BLOCK_NAMES:
         skills[f"push_through_{b}"] = ({f"(through {b})": True},
                                        partial(transit_start_options, b))
-        skills[f"align_{b}"] = ({f"(aligned {b})": True}, partial(through_start_options, b))
+        skills[f"align_{b}"] = ({f"(aligned {b})": True}, align_starts(b))
     return skills
 
 
@@ -110,8 +117,9 @@ def main() -> int:
     parser.add_argument("--chains", type=int, help="run N seeded 4-cube chains instead")
     parser.add_argument("--perturb", metavar="KIND", help="a perturbation of the env, mid-episode")
     parser.add_argument("--perturb-at", type=int, default=40, help="steps into each episode")
-    parser.add_argument("--start", choices=["scene", "full"], default="scene",
-                        help="robosuite_pick_place: full puts every object in the start bin")
+    parser.add_argument("--start", choices=["scene", "full", "closed"], default="scene",
+                        help="robosuite_pick_place: full puts every object in the start bin; "
+                        "push_barrier: closed starts the align skills with the barrier closed")
     parser.add_argument("--stop-on", choices=["oracle", "beliefs"], default="oracle",
                         help="end an episode when the oracle shows the effects, or, as the "
                         "planner does, when the skill's own beliefs do (then the arm goes "
@@ -132,7 +140,7 @@ def main() -> int:
     if args.belief_samples < 1:
         parser.error(f"--belief-samples must be >= 1, got {args.belief_samples}")
     env_id, skills_of, max_steps = ENVS[args.env]
-    allowed = {"robosuite_pick_place": ("scene", "full")}
+    allowed = {"robosuite_pick_place": ("scene", "full"), "push_barrier": ("scene", "closed")}
     if args.start not in allowed.get(args.env, ("scene",)):
         parser.error(f"--start {args.start} does not apply to --env {args.env}")
     skills = skills_of(args.start) if args.env in allowed else skills_of()

@@ -236,6 +236,20 @@ def test_after_records_the_expert_going_on_and_keep_after_gives_it_to_the_align_
         record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False, after=3)
 
 
+def test_through_closed_starts_alignment_with_the_barrier_closed(tmp_path):
+    """through_closed=1: every alignment demonstration starts with the barrier closed (as a
+    closing mid-plan leaves it) and the block is still aligned with it closed."""
+    root = record_push_barrier(tmp_path / "closed", episodes=2, seed=50_000, camera=False,
+                               start="through", through_closed=1.0)
+    for names, labels, skills, block in block_episodes(root):
+        assert not labels[:, names.index("(barrier_open)")].any()
+        assert labels[-1, names.index(f"(aligned {block})")] == 1
+        assert set(skills) == {SKILLS.index(f"align_{block}")}
+    with pytest.raises(ValueError, match="through_closed needs start=through"):
+        record_push_barrier(tmp_path / "bad", episodes=1, seed=0, camera=False,
+                            start="transit", through_closed=0.5)
+
+
 def test_transit_starts_record_transit_demonstrations(tmp_path):
     """start=transit: each episode starts where the transit skill's evaluation starts (the
     barrier open, the block on the start side) and ends the step the block is through; the

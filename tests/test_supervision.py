@@ -41,6 +41,7 @@ class Watcher(Node):
         self.chunks: list[tuple[float, str]] = []  # (time, skill) per ActionChunk seen
         self.bridge_diagnostics: dict[str, str] = {}
         self.statuses: list[tuple[float, str]] = []  # (time, message) per PlanStatus
+        self.resent = 0  # goals sent again because the planner never got them
         self.create_subscription(Observation, "/observation", self.on_observation, 10)
         self.create_subscription(ActionChunk, "/action", self.on_chunk, 50)
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 50)
@@ -68,10 +69,12 @@ class Watcher(Node):
 
     def send_goal(self, goal: str, stack: Process):
         """Send an ExecuteGoal goal; returns (result future, feedback messages so far). A goal
-        response Fast DDS dropped (the planner's response writer had not yet matched our reader:
-        it warns "Failed to send goal response", ros2/rmw_fastrtps#842) is asked again once;
-        the second goal preempts the first, which the planner accepted."""
+        the planner never logged is sent again, once: Fast DDS can lose a request sent before
+        the planner's reader matched our writer (the graph says ready first), or a response
+        sent before our reader matched (it warns "Failed to send goal response",
+        ros2/rmw_fastrtps#842); a goal the planner logged and did not answer fails."""
         for attempt in range(2):
+            logged = sum(f"goal {goal}: plan" in line for line in stack.stdout)
             feedback: list[str] = []
             sent = self.execute.send_goal_async(
                 ExecuteGoal.Goal(goal=goal), feedback_callback=lambda f, into=feedback: into.append(
@@ -81,9 +84,10 @@ class Watcher(Node):
                 assert handle.accepted
                 return handle.get_result_async(), feedback
             said = stack.stdout + stack.stderr
-            if attempt or not any("Failed to send goal response" in line for line in said):
+            if attempt or sum(f"goal {goal}: plan" in line for line in stack.stdout) > logged:
                 raise AssertionError("the goal was not answered; the stack said:\n"
                                      + "\n".join(said[-60:]))
+            self.resent += 1
 
     def reset_scene(self) -> None:
         """A new scene and the planner's state back to the problem's (as compose-eval does)."""
@@ -160,9 +164,11 @@ def watcher():
 
 
 def wait_for_planner(watcher: Watcher, stack: Process, timeout: float = 180.0) -> None:
-    """Until the planner's services exist: the first moment a client can send a goal."""
+    """Until the planner's services exist and its status reached us (so it has discovered
+    this node's endpoints, not only announced its own): the first moment to send a goal."""
     if not wait_until(lambda: watcher.set_goal.service_is_ready()
-                      and watcher.execute.server_is_ready(), timeout=timeout, period=0.02):
+                      and watcher.execute.server_is_ready() and watcher.statuses,
+                      timeout=timeout, period=0.02):
         raise AssertionError("planner never came up:\n" + "\n".join(stack.stdout[-40:]))
 
 
@@ -173,7 +179,8 @@ def test_faults_as_they_happen_in_separate_processes(watcher):
         # 1. A goal sent the moment the planner answers waits for its skill, then succeeds.
         feedback = first_goal(watcher, stack, "(packed green)")
         waited = [m for _, m in feedback if m.startswith("waiting for pack_green")]
-        assert waited and "not active yet: pack_green" in waited[0], feedback
+        if not watcher.resent:  # a goal sent again 10 s on finds its skill active
+            assert waited and "not active yet: pack_green" in waited[0], feedback
 
         # 2. Chunks from a second publisher during a skill are dropped and counted.
         result_future, feedback = watcher.send_goal("(packed blue)", stack)

@@ -179,6 +179,7 @@ def record_push_barrier(
     close_barrier_early: float = 0.0,
     start: str = "scene",
     after: int = 0,
+    through_closed: float = 0.0,
 ) -> Path:
     """Write `episodes` successful monolithic demonstrations (open the barrier, then the T and the
     L in an order drawn by `scene_order`) as a LeRobot v3 dataset at `out`. Attempt k resets
@@ -198,13 +199,18 @@ def record_push_barrier(
     `transit_start_options`: the barrier open, the episode ending once the block is through).
     `after`: with a "through" or "transit" start, the expert goes on this many steps once the
     episode's atom holds (`pacts segment --keep-after` then has frames past the skill's end).
+    `through_closed`: the fraction of "through" starts (drawn from each episode's seed) with
+    the barrier closed, as a closing during a plan leaves it for the align skill.
     `env_kwargs` go to gym.make."""
     for name, value in (("close_barrier_late", close_barrier_late),
-                        ("close_barrier_early", close_barrier_early)):
+                        ("close_barrier_early", close_barrier_early),
+                        ("through_closed", through_closed)):
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"{name} must lie in [0, 1], got {value}")
     if start not in STARTS:
         raise ValueError(f"start must be one of {STARTS}, got {start!r}")
+    if through_closed and start != "through":
+        raise ValueError("through_closed needs start=through")
     if after and start == "scene":
         raise ValueError("after needs a through or transit start (a scene episode ends when "
                          "the task is done)")
@@ -217,21 +223,25 @@ def record_push_barrier(
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s, config=config), seed=s,
             **_closings(s, close_barrier_late, close_barrier_early),
-            **(_block_start(start, s) | {"after": after} if start != "scene"
+            **(_block_start(start, s, through_closed) | {"after": after} if start != "scene"
                else {"order": scene_order(s)}),
         ),
         env_kwargs=env_kwargs,
     )
 
 
-def _block_start(start: str, seed: int) -> dict:
+def _block_start(start: str, seed: int, closed: float = 0.0) -> dict:
     """Which block episode `seed` of a "through" or "transit" start is about, how the scene
-    lies (the skill evaluation's start options) and when the episode ends."""
+    lies (the skill evaluation's start options; the barrier closed in a fraction `closed`) and
+    when the episode ends."""
     block = BLOCK_NAMES[int(np.random.default_rng(seed + 7_777).integers(len(BLOCK_NAMES)))]
     others = [b for b in BLOCK_NAMES if b != block]
     options, until = ((through_start_options, f"(aligned {block})") if start == "through"
                       else (transit_start_options, f"(through {block})"))
-    return {"reset_options": options(block, seed), "order": [block, *others], "until": until}
+    reset_options = options(block, seed)
+    if np.random.default_rng(seed + 3_333).random() < closed:
+        reset_options["barrier_open"] = False
+    return {"reset_options": reset_options, "order": [block, *others], "until": until}
 
 
 def scene_order(seed: int) -> list[str]:
