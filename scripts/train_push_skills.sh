@@ -12,7 +12,8 @@
 # align_t and align_l are this recipe's (PACTS with beliefs_follow_actions and a belief
 # encoder, 20 000 + 10 000 steps, the goal frame with its `fine` channels, on alignment demonstrations
 # that go on 12 steps past alignment, segmented keeping those frames: their actions get no loss,
-# their beliefs do; models/push_barrier/MODEL_CARD.md).
+# their beliefs do; then 10 000 steps more with alignments that start with the barrier closed;
+# models/push_barrier/MODEL_CARD.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -26,13 +27,16 @@ P=.venv/bin/pacts
   --recorder-arg close_barrier_late=0.5 --recorder-arg close_barrier_early=0.5
 [ -d "$W/through_after" ] || $P record-demos --env push_barrier --out "$W/through_after" \
   --episodes 2000 --seed 50000 --recorder-arg start=through --recorder-arg after=12
+[ -d "$W/through_closed" ] || $P record-demos --env push_barrier --out "$W/through_closed" \
+  --episodes 1500 --seed 80000 --recorder-arg start=through --recorder-arg after=12 \
+  --recorder-arg through_closed=1.0
 [ -d "$W/transit" ] || $P record-demos --env push_barrier --out "$W/transit" --episodes 2400 \
   --seed 60000 --recorder-arg start=transit
 for d in demos transit; do  # a demo ends the step its last block is aligned
   [ -d "$W/${d}_skills" ] || $P segment "$W/$d" --pddl pddl/push_barrier \
     --from-oracle observation.predicates --output-dir "$W/${d}_skills" --min-hold 1
 done
-for d in demos through_after; do  # the align skills' data: 12 frames past each segment's end
+for d in demos through_after through_closed; do  # align data: 12 frames past each segment's end
   [ -d "$W/${d}_keep12_skills" ] || $P segment "$W/$d" --pddl pddl/push_barrier \
     --from-oracle observation.predicates --output-dir "$W/${d}_keep12_skills" --min-hold 1 \
     --keep-after 12
@@ -67,5 +71,11 @@ for b in t l; do
   $P train --config configs/push_barrier/align_skill_mlp.yaml --set dataset="[$data]" \
     output="$W/runs/align_${b}_more" skill="align_$b" train.steps=10000 train.lr=3e-4 \
     init="$W/runs/align_$b/last" "$(frame $b ", fine: [4.0, 0.05]")"
-  $P export "$W/runs/align_${b}_more/last" "models/push_barrier/align_$b"
+  # 10 000 more with alignments from a closed barrier too (the T: 24 / 40 from closed starts
+  # against 9 / 40; a closing during a plan leaves the align skill there)
+  $P train --config configs/push_barrier/align_skill_mlp.yaml \
+    --set dataset="[$data, $W/through_closed_keep12_skills/align_$b]" \
+    output="$W/runs/align_${b}_closed" skill="align_$b" train.steps=10000 train.lr=3e-4 \
+    init="$W/runs/align_${b}_more/last" "$(frame $b ", fine: [4.0, 0.05]")"
+  $P export "$W/runs/align_${b}_closed/last" "models/push_barrier/align_$b"
 done

@@ -38,10 +38,11 @@ def test_robosuite_goals_ask_for_objects_in_their_bins():
     assert "| with perturbation | 1 | 100.0% | 1.00 |" in text
 
 
-def test_push_barrier_goals_align_blocks_and_the_closing_waits_for_a_block_through():
+def test_push_barrier_goals_align_blocks_and_the_closing_lands_in_the_first_transit():
     goals = all_goals("push_barrier")
     assert goals == [("t",), ("l",), ("t", "l")]
     assert goal_text(("t", "l"), "push_barrier") == "(and (aligned t) (aligned l))"
     text = report([row("(aligned t)", True, True, ["close_barrier"], True, 1)], seeds=1,
                   wall_s=60.0, env="push_barrier")
-    assert "`close_barrier`, sent once (through o) holds" in text
+    assert ("`close_barrier`, sent 2 s after (barrier_open) holds for a goal object, unless "
+            "(through o) holds for one already." in text)

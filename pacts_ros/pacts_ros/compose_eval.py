@@ -5,7 +5,7 @@ alone: cubes packed, robosuite objects in their bins, PushBarrier blocks aligned
 through /planner/set_goal on one running stack, the simulator and the planner's symbolic
 state reset between goals. With perturbations, the first goal object taken as done is undone
 again (`unpack <cube>`, `knock <object>`; with a single-object goal the planner usually ends
-first; PushBarrier closes the barrier once a goal block is through; the report counts the
+first; PushBarrier closes the barrier 2 s into the first transit; the report counts the
 perturbations that landed).
 """
 
@@ -21,7 +21,8 @@ from tqdm import tqdm
 
 # env -> its objects, the atom a goal asks for of each, the perturbation that undoes it, and
 # the seconds a four-object goal with one perturbation needs on a loaded machine; `trigger` is
-# the atom whose truth sends the perturbation, `flips` the one it makes false.
+# the atom whose truth sends the perturbation (`delay_s` later; dropped once `unless` holds
+# for a goal object), `flips` the one it makes false.
 TASKS = {
     "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
                          undo="unpack {}", trigger="(packed {})", flips="(packed {})",
@@ -31,7 +32,11 @@ TASKS = {
                                  title="robosuite PickPlace, Panda arm",
                                  timeout_s=240.0),
     "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", undo="close_barrier",
-                         trigger="(through {})", flips="(barrier_open)",
+                         # closed 2 s into the first transit (the demonstrations' early
+                         # closings), never once a block is through: the agent may be shut
+                         # out of its side, which no atom says (models/push_barrier/MODEL_CARD.md)
+                         trigger="(barrier_open)", delay_s=2.0, unless="(through {})",
+                         flips="(barrier_open)",
                          title="PushBarrier", timeout_s=240.0),
 }
 
@@ -58,6 +63,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     trigger, flips = TASKS[env]["trigger"], TASKS[env]["flips"]
     run = client.set_goal(goal_text(colors, env))
     perturbed_atom, pending = None, perturb
+    delay, unless, armed_at = TASKS[env].get("delay_s", 0.0), TASKS[env].get("unless"), None
     deadline = time.monotonic() + timeout
     # When the simulator first shows each goal atom, and when the planner's state first does.
     sensed: dict[str, float] = {}
@@ -65,15 +71,19 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
         _note_first(sensed, client.oracle, colors, atom)
         _note_first(believed, client.symbolic, colors, atom)
+        if pending and unless and any(client.oracle.get(unless.format(c)) for c in colors):
+            pending = False  # too late for this goal: counted as not landed
         if pending:
-            # The perturbation undoes progress as soon as both the simulator and the planner
-            # take a goal object's trigger atom as done (cube packing: the object packed).
+            # The perturbation undoes progress once both the simulator and the planner take a
+            # goal object's trigger atom as done (cube packing: the object packed).
             done = [c for c in colors if client.oracle.get(trigger.format(c))
                     and client.symbolic.get(trigger.format(c))]
-            if done:
+            armed_at = armed_at or (time.monotonic() if done else None)
+            if done and time.monotonic() - armed_at >= delay:
                 target = rng.choice(done)
-                perturbed_atom, pending = flips.format(target), False
-                client.perturb(undo.format(target))
+                perturbed_atom = flips.format(target)
+                # refused (PushBarrier: a block in the gap): tried again until `unless` holds
+                pending = not client.perturb(undo.format(target))[0] and unless is not None
         time.sleep(0.05)
     client.go_home()
     settled = time.monotonic() + SETTLE_S
@@ -118,8 +128,11 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
         f"(sim_bridge_node, the skill nodes, planner_node); {len(rows)} goals in "
         f"{wall_s / 60:.1f} min. Success = the planner reports SUCCEEDED and the simulator's "
         f"oracle agrees that every goal atom {task['atom'].format('o')} holds; the perturbation "
-        f"is `{task['undo'].format('o')}`, sent once {task['trigger'].format('o')} holds for a "
-        "goal object.",
+        f"is `{task['undo'].format('o')}`, sent "
+        + (f"{task['delay_s']:g} s after " if task.get("delay_s") else "once ")
+        + f"{task['trigger'].format('o')} holds for a goal object"
+        + (f", unless {task['unless'].format('o')} holds for one already." if task.get("unless")
+           else "."),
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "

@@ -36,10 +36,12 @@ SCENARIOS = {
         skills=["open_barrier", "push_through_t", "push_through_l", "align_t", "align_l"],
         goal="(and (aligned t) (aligned l))",
         perturb="close_barrier",
-        # closed once the T is through (2 s later, when push_through_t has handed over): the
-        # planner must open it again before the L can pass
-        perturb_when="(through t)",
+        # closed 2 s into the T's transit, as the whole-scene demonstrations' early closings
+        # are: the planner must open it again. Not once the T is through: with the agent still
+        # on the start side, no atom says it is shut out of the T's side (MODEL_CARD.md).
+        perturb_when="(barrier_open)",
         perturb_delay_s=2.0,
+        perturb_unless="(through t)",
         perturbed_atom="(barrier_open)",
     ),
     "robosuite_pick_place": dict(
@@ -158,11 +160,16 @@ def run_demo(
         )
         last_line, perturbed, armed_at, last_refusal = "", perturb is None, None, ""
         atom, delay = scenario["perturb_when"], scenario["perturb_delay_s"]
+        unless = scenario.get("perturb_unless")
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
             holds = client.oracle.get(atom)  # undo an effect the planner has taken as done
             if armed_at is None and holds and client.symbolic.get(atom):
                 armed_at = time.monotonic()
+            if not perturbed and unless and client.oracle.get(unless):
+                print(f"[{client.now():6.1f} s] PERTURB {perturb}: dropped, {unless} holds "
+                      f"(last refusal: {last_refusal or 'none'})", flush=True)
+                perturbed = True
             if not perturbed and armed_at and holds and time.monotonic() - armed_at >= delay:
                 ok, message = client.perturb(perturb)
                 if ok or message != last_refusal:  # a refusal is retried, but printed once
