@@ -250,6 +250,18 @@ def test_through_closed_starts_alignment_with_the_barrier_closed(tmp_path):
                             start="transit", through_closed=0.5)
 
 
+def test_transit_align_starts_go_on_from_the_transit_to_the_alignment(tmp_path):
+    """start=transit_align: the transit evaluation's starts, the episode ending once the block
+    is aligned, so its align segment begins where the transit left the agent."""
+    root = record_push_barrier(tmp_path / "ta", episodes=2, seed=90_000, camera=False,
+                               start="transit_align")
+    for names, labels, skills, block in block_episodes(root):
+        assert labels[0, names.index(f"(through {block})")] == 0
+        assert labels[-1, names.index(f"(aligned {block})")] == 1
+        assert SKILLS[skills[0]] == f"push_through_{block}"
+        assert SKILLS[skills[-1]] == f"align_{block}"
+
+
 def test_transit_starts_record_transit_demonstrations(tmp_path):
     """start=transit: each episode starts where the transit skill's evaluation starts (the
     barrier open, the block on the start side) and ends the step the block is through; the

@@ -32,9 +32,8 @@ TASKS = {
                                  title="robosuite PickPlace, Panda arm",
                                  timeout_s=240.0),
     "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", undo="close_barrier",
-                         # closed 2 s into the first transit (the demonstrations' early
-                         # closings), never once a block is through: the agent may be shut
-                         # out of its side, which no atom says (models/push_barrier/MODEL_CARD.md)
+                         # closed 2 s into the first transit, as the demonstrations' early
+                         # closings are; dropped once a goal block is through
                          trigger="(barrier_open)", delay_s=2.0, unless="(through {})",
                          flips="(barrier_open)",
                          title="PushBarrier", timeout_s=240.0),

@@ -37,8 +37,8 @@ SCENARIOS = {
         goal="(and (aligned t) (aligned l))",
         perturb="close_barrier",
         # closed 2 s into the T's transit, as the whole-scene demonstrations' early closings
-        # are: the planner must open it again. Not once the T is through: with the agent still
-        # on the start side, no atom says it is shut out of the T's side (MODEL_CARD.md).
+        # are: the planner must open it again; dropped once the T is through (a closing there,
+        # the L still to pass, is in no demonstration)
         perturb_when="(barrier_open)",
         perturb_delay_s=2.0,
         perturb_unless="(through t)",

@@ -24,7 +24,7 @@ from sim_bridge.experts.demo_writer import CAMERA_KEY, demo_features, write_demo
 from sim_bridge.experts.push_barrier_feedback import PushAligner, PushAlignerConfig, PushProfile
 
 SKILLS = ("open_barrier", "push_through_t", "push_through_l", "align_t", "align_l")
-STARTS = ("scene", "through", "transit")
+STARTS = ("scene", "through", "transit", "transit_align")
 TASK = "open the barrier and align both blocks"
 
 
@@ -196,7 +196,9 @@ def record_push_barrier(
     or "through" (alignment demonstrations: a block just through the open gap, the other placed as
     `through_start_options` draws it, the episode ending once the block is aligned; cheap data
     for the hard phase) or "transit" (transit demonstrations from the skill evaluation's
-    `transit_start_options`: the barrier open, the episode ending once the block is through).
+    `transit_start_options`: the barrier open, the episode ending once the block is through) or
+    "transit_align" (the same starts, the episode ending once the block is aligned: align
+    segments that begin where a transit leaves the agent, not where `through` starts put it).
     `after`: with a "through" or "transit" start, the expert goes on this many steps once the
     episode's atom holds (`pacts segment --keep-after` then has frames past the skill's end).
     `through_closed`: the fraction of "through" starts (drawn from each episode's seed) with
@@ -231,13 +233,14 @@ def record_push_barrier(
 
 
 def _block_start(start: str, seed: int, closed: float = 0.0) -> dict:
-    """Which block episode `seed` of a "through" or "transit" start is about, how the scene
-    lies (the skill evaluation's start options; the barrier closed in a fraction `closed`) and
-    when the episode ends."""
+    """Which block episode `seed` of a one-block start is about, how the scene lies (the skill
+    evaluation's start options; the barrier closed in a fraction `closed`) and when the
+    episode ends."""
     block = BLOCK_NAMES[int(np.random.default_rng(seed + 7_777).integers(len(BLOCK_NAMES)))]
     others = [b for b in BLOCK_NAMES if b != block]
-    options, until = ((through_start_options, f"(aligned {block})") if start == "through"
-                      else (transit_start_options, f"(through {block})"))
+    options, until = {"through": (through_start_options, f"(aligned {block})"),
+                      "transit": (transit_start_options, f"(through {block})"),
+                      "transit_align": (transit_start_options, f"(aligned {block})")}[start]
     reset_options = options(block, seed)
     if np.random.default_rng(seed + 3_333).random() < closed:
         reset_options["barrier_open"] = False
