@@ -37,17 +37,24 @@ ATTEMPTS_PER_EPISODE = 5  # many lead-ins succeed alone or leave a scene the exp
 
 
 class LeadIn:
-    """Runs the learned skill in receding horizon for a seeded number of steps."""
+    """Runs the learned skill in receding horizon for a seeded number of steps; in a seeded
+    fraction of episodes the barrier closes at a seeded step of it (retried while a block is in
+    the gap), which ends the lead-in: the expert then opens it again and finishes, as the
+    planner's open_barrier and a restarted skill do after a closing."""
 
-    def __init__(self, policy, effect: str, steps: tuple[int, int], execute_steps: int):
+    def __init__(self, policy, effect: str, steps: tuple[int, int], execute_steps: int,
+                 close: float = 0.0):
         self.policy = policy
         self.effect = effect
         self.steps = steps
         self.execute_steps = execute_steps
+        self.close = close
 
     def __call__(self, env, obs, seed: int):
         u = env.unwrapped
-        steps = int(np.random.default_rng(seed).integers(self.steps[0], self.steps[1] + 1))
+        rng = np.random.default_rng(seed)
+        steps = int(rng.integers(self.steps[0], self.steps[1] + 1))
+        close_at = int(rng.integers(1, steps + 1)) if rng.random() < self.close else None
         history = deque([obs] * self.policy.n_obs_steps, maxlen=self.policy.n_obs_steps)
         done = 0
         while done < steps:
@@ -58,6 +65,8 @@ class LeadIn:
                 done += 1
                 if info["predicates"][u.predicate_names.index(self.effect)]:
                     return None  # the skill did it alone: nothing to correct
+                if close_at is not None and done >= close_at and u.perturb("close_barrier")[0]:
+                    return u.observe()
         return obs, info
 
 
@@ -71,6 +80,9 @@ def main() -> int:
     parser.add_argument("--lead-in", type=int, nargs=2, default=(40, 600), metavar=("MIN", "MAX"),
                         help="steps of the learned skill before the expert takes over")
     parser.add_argument("--execute-steps", type=int, default=8)
+    parser.add_argument("--close-in-lead-in", type=float, default=0.0, metavar="FRACTION",
+                        help="episodes whose lead-in ends with the barrier closed at a seeded "
+                        "step (push_through only)")
     args = parser.parse_args()
     policy = load_policy(args.skill, compile="trace")
     if policy.skill not in SKILLS[1:]:
@@ -78,10 +90,15 @@ def main() -> int:
                      f"{list(SKILLS[1:])}")
     if not 1 <= args.lead_in[0] <= args.lead_in[1]:
         parser.error(f"--lead-in must be 1 <= MIN <= MAX, got {args.lead_in}")
+    if not 0.0 <= args.close_in_lead_in <= 1.0:
+        parser.error(f"--close-in-lead-in must be in [0, 1], got {args.close_in_lead_in}")
     kind, block = policy.skill.rsplit("_", 1)
     effect, starts = ((f"(aligned {block})", through_start_options) if kind == "align"
                       else (f"(through {block})", transit_start_options))
-    lead_in = LeadIn(policy, effect, tuple(args.lead_in), args.execute_steps)
+    if args.close_in_lead_in and kind == "align":
+        parser.error("--close-in-lead-in is for push_through skills: align needs no gate")
+    lead_in = LeadIn(policy, effect, tuple(args.lead_in), args.execute_steps,
+                     args.close_in_lead_in)
     order = [block] + [b for b in BLOCK_NAMES if b != block]
     skill_index = {"skill_index": {"dtype": "int64", "shape": [1], "names": list(SKILLS)}}
     write_demos(

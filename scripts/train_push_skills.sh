@@ -8,7 +8,8 @@
 # `through` starts add the hard phase cheaply, transit demonstrations from `transit` starts (the
 # transit skills' evaluation starts) the transit phase (docs/push_barrier.md). Each transit skill
 # then gets one DAgger round: corrections from its 30 000-step checkpoint's states and a
-# 10 000-step fine-tune on them and its data (models/push_barrier/MODEL_CARD.md).
+# 10 000-step fine-tune on them and its data; the T a second one whose lead-ins close the
+# barrier in half the episodes (models/push_barrier/MODEL_CARD.md).
 # align_t and align_l are this recipe's (PACTS with beliefs_follow_actions and a belief
 # encoder, 20 000 + 10 000 steps, the goal frame with its `fine` channels, on alignment demonstrations
 # that go on 12 steps past alignment, segmented keeping those frames: their actions get no loss,
@@ -50,21 +51,29 @@ train() {  # skill config steps dataset [--set overrides]
     train.steps="$3" "${@:5}"
   $P export "$W/runs/$1/last" "models/push_barrier/$1"
 }
-correct() {  # skill config checkpoint dataset frame: one DAgger round, then a fine-tune
-  [ -d "$W/corr_$1" ] || .venv/bin/python -P scripts/record_corrections.py "$3" \
-    --out "$W/corr_$1" --episodes 400 --seed 30000 --lead-in 20 300
-  [ -d "$W/corr_$1_skills" ] || $P segment "$W/corr_$1" --pddl pddl/push_barrier \
-    --from-oracle observation.predicates --output-dir "$W/corr_$1_skills" --min-hold 1
-  $P train --config "configs/push_barrier/$2" --set dataset="[$4, $W/corr_$1_skills/$1]" \
-    output="$W/runs/$1_dagger" skill="$1" train.steps=10000 train.lr=3e-4 init="$W/runs/$1/last" "$5"
-  $P export "$W/runs/$1_dagger/last" "models/push_barrier/$1"
+correct() {  # round skill config lead-in-checkpoint init dataset frame [recorder args]: a DAgger
+  # round (corrections from the lead-in checkpoint's states), then a 10 000-step fine-tune
+  local c="$W/corr$1_$2"
+  [ -d "$c" ] || .venv/bin/python -P scripts/record_corrections.py "$4" --out "$c" \
+    --lead-in 20 300 "${@:8}"
+  [ -d "${c}_skills" ] || $P segment "$c" --pddl pddl/push_barrier \
+    --from-oracle observation.predicates --output-dir "${c}_skills" --min-hold 1
+  $P train --config "configs/push_barrier/$3" --set dataset="[$6, ${c}_skills/$2]" \
+    output="$W/runs/$2_dagger$1" skill="$2" train.steps=10000 train.lr=3e-4 init="$5" "$7"
+  $P export "$W/runs/$2_dagger$1/last" "models/push_barrier/$2"
 }
 train open_barrier skill.yaml "$OPEN_STEPS" "$W/demos_skills/open_barrier"
 for b in t l; do
   data="$W/transit_skills/push_through_$b, $W/demos_skills/push_through_$b"
   train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
-  correct "push_through_$b" transit_skill_mlp.yaml \
-    "$W/runs/push_through_$b/checkpoints/step_0030000" "$data" "$(frame $b)"
+  correct 1 "push_through_$b" transit_skill_mlp.yaml \
+    "$W/runs/push_through_$b/checkpoints/step_0030000" "$W/runs/push_through_$b/last" "$data" \
+    "$(frame $b)" --episodes 400 --seed 30000
+  # the T's second round, from the first round's states, half its lead-ins ending in a closing
+  # (the T through in 29 / 40 and 19 / 20 against 27 / 40 and 15 / 20; for the L within noise)
+  [ "$b" = t ] && correct 2 push_through_t transit_skill_mlp.yaml \
+    "$W/runs/push_through_t_dagger1/last" "$W/runs/push_through_t_dagger1/last" "$data" \
+    "$(frame $b)" --episodes 500 --seed 31000 --close-in-lead-in 0.5
   data="$W/through_after_keep12_skills/align_$b, $W/demos_keep12_skills/align_$b"
   train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" "[$data]" "$(frame $b ", fine: [4.0, 0.05]")"
   # 10 000 more steps at lr 3e-4 from those weights (18 / 40 against 10 / 40 for the T)

@@ -478,6 +478,17 @@ def test_send_goal_says_so_when_the_server_vanishes_mid_goal(tmp_path):
     assert noticed < 45.0  # Fast DDS drops a silent participant after its lease (20 s)
 
 
+def lifecycle_output(args, expected: str, timeout: float = 30.0):
+    """`lifecycle ARGS` until it prints `expected` or timeout passes; the last run. Each call is
+    a fresh participant: one whose first discovery exchange is lost sees the graph only at the
+    next announcement, perhaps after its spin time."""
+    deadline = time.monotonic() + timeout
+    while True:
+        done = cli_run("lifecycle", *args)
+        if done.stdout == expected or time.monotonic() >= deadline:
+            return done
+
+
 def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
     use_test_domain()
     skill = Process([sys.executable, "-P", "-m", "ros2_verbs.cli", "run", "pacts_ros",
@@ -489,7 +500,7 @@ def test_lifecycle_verbs_print_as_ros2_lifecycle(tmp_path):
         for args, expected in ((("nodes", "-c"), "1\n"),
                                (("get", "/pack_red"), "unconfigured [1]\n"),
                                (("get",), "/pack_red: unconfigured [1]\n")):
-            done = cli_run("lifecycle", *args)
+            done = lifecycle_output(args, expected)
             assert done.stdout == expected, (args, done.stdout, done.stderr)
         listing = cli_run("lifecycle", "list", "pack_red").stdout
         assert "- configure [1]\n\tStart: unconfigured\n\tGoal: configuring\n" in listing

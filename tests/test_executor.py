@@ -447,6 +447,7 @@ def test_a_goal_that_already_holds_succeeds_at_once(cubes):
     ("skill_timeout_s", 0.0, "skill_timeout_s"), ("max_replans", -1, "max_replans"),
     ("step_pause_s", -1.0, "step_pause_s"), ("step_order", ("",), "step_order"),
     ("max_step_failures", 0, "max_step_failures"), ("state_source", "camera", "state_source"),
+    ("fall_hold_s", -0.1, "fall_hold_s"), ("fall_hold_s", float("nan"), "fall_hold_s"),
 ])
 def test_config_is_validated(field, value, named):
     with pytest.raises(ValueError, match=named):

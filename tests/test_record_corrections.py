@@ -45,3 +45,26 @@ def test_open_barrier_is_refused(tmp_path):
     result = run(MODELS / "open_barrier", "--out", tmp_path / "x", "--episodes", "1")
     assert result.returncode == 2 and "corrections need one of" in result.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_a_closing_in_the_lead_in_hands_the_expert_a_closed_barrier(tmp_path):
+    from sim_bridge.experts.push_barrier import SKILLS
+
+    out = tmp_path / "corrections"
+    result = run(MODELS / "push_through_t", "--out", out, "--episodes", "1", "--seed", "30001",
+                 "--lead-in", "30", "30", "--close-in-lead-in", "1.0")
+    assert result.returncode == 0, result.stderr
+    ds = LeRobotDataset(out)
+    episode = ds.episode(0)
+    names = ds.features["observation.predicates"]["names"]
+    labels = episode["observation.predicates"]
+    assert labels[0, names.index("(barrier_open)")] == 0  # closed when the expert took over
+    skills = [SKILLS[i] for i in episode["skill_index"].reshape(-1)]
+    assert skills[0] == "open_barrier" and skills[-1] == "push_through_t"
+    assert labels[-1, names.index("(through t)")] == 1
+
+
+def test_a_closing_is_refused_for_align(tmp_path):
+    result = run(MODELS / "align_t", "--out", tmp_path / "x", "--episodes", "1",
+                 "--close-in-lead-in", "0.5")
+    assert result.returncode == 2 and "push_through" in result.stderr

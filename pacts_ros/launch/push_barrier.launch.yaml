@@ -12,6 +12,9 @@ launch:
 # learned skill gets twice that.
 - arg: {name: skill_timeout_s, default: "80.0"}
 - arg: {name: max_step_failures, default: "2"}
+# A fall must last 0.6 s: two transit readings (one per 8-step chunk), four align readings
+# (one per 2 steps), whose beliefs about other atoms flicker (scripts/eval_belief_debounce.py).
+- arg: {name: fall_hold_s, default: "0.6"}
 - group:
     unless: $(var container)
     children:
@@ -92,3 +95,4 @@ launch:
     - {name: state_source, value: $(var state_source)}
     - {name: skill_timeout_s, value: $(var skill_timeout_s)}
     - {name: max_step_failures, value: $(var max_step_failures)}
+    - {name: fall_hold_s, value: $(var fall_hold_s)}

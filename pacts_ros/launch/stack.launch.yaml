@@ -20,6 +20,7 @@ launch:
 - arg: {name: home_service, default: ""}
 - arg: {name: step_pause_s, default: "0.0"}
 - arg: {name: debounce, default: "2"}
+- arg: {name: fall_hold_s, default: "0.0"}
 - group:
     unless: $(var container)
     children:
@@ -51,6 +52,7 @@ launch:
         - {name: skill_timeout_s, value: $(var skill_timeout_s)}
         - {name: max_step_failures, value: $(var max_step_failures)}
         - {name: debounce, value: $(var debounce)}
+        - {name: fall_hold_s, value: $(var fall_hold_s)}
         # quoted: launch reads a substituted value as YAML, where an empty one is null
         - {name: home_service, value: "'$(var home_service)'"}
         - {name: step_pause_s, value: $(var step_pause_s)}

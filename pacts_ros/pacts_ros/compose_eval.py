@@ -19,24 +19,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-# env -> its objects, the atom a goal asks for of each, the perturbation that undoes it, and
-# the seconds a four-object goal with one perturbation needs on a loaded machine; `trigger` is
-# the atom whose truth sends the perturbation (`delay_s` later; dropped once `unless` holds
-# for a goal object), `flips` the one it makes false.
+from pacts_ros.perturbations import PERTURBATIONS, PerturbationSchedule
+
+# env -> its objects, the atom a goal asks for of each, and the seconds a four-object goal
+# with one perturbation needs on a loaded machine (its perturbation: PERTURBATIONS[env]).
 TASKS = {
     "cube_packing": dict(objects=("red", "green", "blue", "yellow"), atom="(packed {})",
-                         undo="unpack {}", trigger="(packed {})", flips="(packed {})",
                          title="cube packing", timeout_s=90.0),
     "robosuite_pick_place": dict(objects=("milk", "bread", "cereal", "can"), atom="(in_bin {})",
-                                 undo="knock {}", trigger="(in_bin {})", flips="(in_bin {})",
-                                 title="robosuite PickPlace, Panda arm",
-                                 timeout_s=240.0),
-    "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", undo="close_barrier",
-                         # closed 2 s into the first transit, as the demonstrations' early
-                         # closings are; dropped once a goal block is through
-                         trigger="(barrier_open)", delay_s=2.0, unless="(through {})",
-                         flips="(barrier_open)",
-                         title="PushBarrier", timeout_s=240.0),
+                                 title="robosuite PickPlace, Panda arm", timeout_s=240.0),
+    "push_barrier": dict(objects=("t", "l"), atom="(aligned {})", title="PushBarrier",
+                         timeout_s=240.0),
 }
 
 
@@ -58,11 +51,9 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     client.reset_sim()
     client.call(client.reset_state_client, Trigger.Request())
     time.sleep(0.3)  # one oracle reading of the fresh scene
-    atom, undo = TASKS[env]["atom"], TASKS[env]["undo"]
-    trigger, flips = TASKS[env]["trigger"], TASKS[env]["flips"]
+    atom = TASKS[env]["atom"]
     run = client.set_goal(goal_text(colors, env))
-    perturbed_atom, pending = None, perturb
-    delay, unless, armed_at = TASKS[env].get("delay_s", 0.0), TASKS[env].get("unless"), None
+    schedule = PerturbationSchedule(PERTURBATIONS[env], colors, rng) if perturb else None
     deadline = time.monotonic() + timeout
     # When the simulator first shows each goal atom, and when the planner's state first does.
     sensed: dict[str, float] = {}
@@ -70,19 +61,8 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     while run.accepted and run.ended_at is None and time.monotonic() < deadline:
         _note_first(sensed, client.oracle, colors, atom)
         _note_first(believed, client.symbolic, colors, atom)
-        if pending and unless and any(client.oracle.get(unless.format(c)) for c in colors):
-            pending = False  # too late for this goal: counted as not landed
-        if pending:
-            # The perturbation undoes progress once both the simulator and the planner take a
-            # goal object's trigger atom as done (cube packing: the object packed).
-            done = [c for c in colors if client.oracle.get(trigger.format(c))
-                    and client.symbolic.get(trigger.format(c))]
-            armed_at = armed_at or (time.monotonic() if done else None)
-            if done and time.monotonic() - armed_at >= delay:
-                target = rng.choice(done)
-                perturbed_atom = flips.format(target)
-                # refused (PushBarrier: a block in the gap): tried again until `unless` holds
-                pending = not client.perturb(undo.format(target))[0] and unless is not None
+        if schedule:  # a perturbation dropped (too late for this goal) counts as not landed
+            schedule.step(client.oracle, client.symbolic, client.perturb, time.monotonic())
         time.sleep(0.05)
     client.go_home()
     settled = time.monotonic() + SETTLE_S
@@ -99,7 +79,7 @@ def run_goal(client, colors, perturb: bool, rng: random.Random, timeout: float,
     summary["cubes"] = len(colors)
     summary["perturbed"] = perturb
     summary["perturbation_seen"] = (
-        run.saw_after_perturbation(perturbed_atom) if run.perturbations else None
+        run.saw_after_perturbation(schedule.flipped) if run.perturbations else None
     )
     summary["timed_out"] = run.ended_at is None
     # < 0: the planner took the atom before the simulator showed it
@@ -127,11 +107,7 @@ def report(rows: list[dict], seeds: int, wall_s: float, env: str = "cube_packing
         f"(sim_bridge_node, the skill nodes, planner_node); {len(rows)} goals in "
         f"{wall_s / 60:.1f} min. Success = the planner reports SUCCEEDED and the simulator's "
         f"oracle agrees that every goal atom {task['atom'].format('o')} holds; the perturbation "
-        f"is `{task['undo'].format('o')}`, sent "
-        + (f"{task['delay_s']:g} s after " if task.get("delay_s") else "once ")
-        + f"{task['trigger'].format('o')} holds for a goal object"
-        + (f", unless {task['unless'].format('o')} holds for one already." if task.get("unless")
-           else "."),
+        f"is {PERTURBATIONS[env].describe()}",
         "",
         "| condition | goals | success | mean replans | mean time (s) "
         "| goal -> first action (ms, median) | skill actions / s (median) "

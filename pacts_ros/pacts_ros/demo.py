@@ -20,38 +20,26 @@ from pathlib import Path
 from ros2_verbs.discovery import use_safe_defaults
 
 from pacts_ros.paths import shared_file
+from pacts_ros.perturbations import PERTURBATIONS, PerturbationSchedule
 
 SCENARIOS = {
     "cube_packing": dict(
         launch="launch/cube_packing.launch.yaml",
         skills=["pack_red", "pack_green", "pack_blue", "pack_yellow"],
         goal="(and (packed red) (packed yellow))",
-        perturb="unpack red",
-        perturb_when="(packed red)",
-        perturb_delay_s=0.0,
-        perturbed_atom="(packed red)",
+        perturb_object="red",  # the object PERTURBATIONS' rule undoes
     ),
     "push_barrier": dict(
         launch="launch/push_barrier.launch.yaml",
         skills=["open_barrier", "push_through_t", "push_through_l", "align_t", "align_l"],
         goal="(and (aligned t) (aligned l))",
-        perturb="close_barrier",
-        # closed 2 s into the T's transit, as the whole-scene demonstrations' early closings
-        # are: the planner must open it again; dropped once the T is through (a closing there,
-        # the L still to pass, is in no demonstration)
-        perturb_when="(barrier_open)",
-        perturb_delay_s=2.0,
-        perturb_unless="(through t)",
-        perturbed_atom="(barrier_open)",
+        perturb_object="t",
     ),
     "robosuite_pick_place": dict(
         launch="launch/robosuite_pick_place.launch.yaml",
         skills=["pick_place_milk", "pick_place_bread", "pick_place_cereal", "pick_place_can"],
         goal="(and (in_bin milk) (in_bin bread))",  # the two best skills (MODEL_CARD.md)
-        perturb="knock bread",
-        perturb_when="(in_bin bread)",
-        perturb_delay_s=0.0,
-        perturbed_atom="(in_bin bread)",
+        perturb_object="bread",
     ),
 }
 SETTLE_S = 2.0  # the way home (30 steps at 20 Hz) and the cubes coming to rest
@@ -118,20 +106,24 @@ def progress_line(client, run) -> str:
 
 
 def run_demo(
-    scenario: dict,
+    env: str,
     goal: str,
-    perturb: str | None,
+    perturb: bool,
     out: Path,
     timeout: float,
     seed: int,
     record: bool = True,
     launch_args: list[str] = (),
+    perturb_command: str | None = None,
 ) -> dict:
+    """With `perturb`, the env's perturbation rule runs; `perturb_command` is sent in place of
+    its command."""
     import rclpy
 
     from pacts_ros.graph_client import GraphClient, init_client_context
     from pacts_ros.recording import RunRecording
 
+    scenario = SCENARIOS[env]
     out.mkdir(parents=True, exist_ok=True)
     bag_path = out / "bag"
     if bag_path.exists():
@@ -158,23 +150,15 @@ def run_demo(
             f"{run.message}",
             flush=True,
         )
-        last_line, perturbed, armed_at, last_refusal = "", perturb is None, None, ""
-        atom, delay = scenario["perturb_when"], scenario["perturb_delay_s"]
-        unless = scenario.get("perturb_unless")
+        last_line = ""
+        schedule = PerturbationSchedule(PERTURBATIONS[env], [scenario["perturb_object"]],
+                                        command=perturb_command) if perturb else None
         deadline = time.monotonic() + timeout
         while run.accepted and run.ended_at is None and time.monotonic() < deadline:
-            holds = client.oracle.get(atom)  # undo an effect the planner has taken as done
-            if armed_at is None and holds and client.symbolic.get(atom):
-                armed_at = time.monotonic()
-            if not perturbed and unless and client.oracle.get(unless):
-                print(f"[{client.now():6.1f} s] PERTURB {perturb}: dropped, {unless} holds "
-                      f"(last refusal: {last_refusal or 'none'})", flush=True)
-                perturbed = True
-            if not perturbed and armed_at and holds and time.monotonic() - armed_at >= delay:
-                ok, message = client.perturb(perturb)
-                if ok or message != last_refusal:  # a refusal is retried, but printed once
-                    print(f"[{client.now():6.1f} s] PERTURB {perturb}: {message}", flush=True)
-                perturbed, last_refusal = ok, message
+            said = schedule and schedule.step(client.oracle, client.symbolic, client.perturb,
+                                              time.monotonic())
+            if said:
+                print(f"[{client.now():6.1f} s] PERTURB: {said}", flush=True)
             line = progress_line(client, run)
             if line.split("]", 1)[1] != last_line:
                 print(line, flush=True)
@@ -183,7 +167,8 @@ def run_demo(
         client.go_home()
         time.sleep(SETTLE_S)
         result = run.summary()
-        result["perturbation_seen"] = run.saw_after_perturbation(scenario["perturbed_atom"])
+        result["perturbation_seen"] = bool(schedule and schedule.flipped
+                                           and run.saw_after_perturbation(schedule.flipped))
         end = run.ended_at or time.monotonic()
         result["skill_rate_hz"] = round(client.skill_rate_hz(run.first_action_at or end, end), 1)
         result["oracle_at_end"] = sorted(a for a, v in client.oracle.items() if v)
@@ -209,8 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--goal", help="PDDL goal (default: the scenario's)")
     parser.add_argument(
         "--perturb",
-        help="perturbation once the goal's first atom holds "
-        "(default: the scenario's); 'none' to skip",
+        help="the command sent instead of the env's perturbation, at the same moment "
+        "(pacts_ros/perturbations.py); 'none' to skip",
     )
     parser.add_argument("--out", type=Path, default=Path("outputs/demo"))
     parser.add_argument("--timeout", type=float, default=240.0)
@@ -225,16 +210,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     scenario = SCENARIOS[args.env]
-    perturb = args.perturb or scenario["perturb"]
     result = run_demo(
-        scenario,
+        args.env,
         args.goal or scenario["goal"],
-        None if perturb == "none" else perturb,
+        args.perturb != "none",
         args.out / args.env,
         args.timeout,
         args.seed,
         launch_args=[f"container:={'false' if args.separate_processes else 'true'}",
                      *args.launch_args],
+        perturb_command=None if args.perturb in (None, "none") else args.perturb,
     )
     print(json.dumps(result, indent=2))
     ok = result.get("result") == "SUCCEEDED" and result.get("goal_holds_in_oracle")

@@ -12,6 +12,10 @@ class ExecutorConfig:
     engine: unified-planning one-shot engine ("pyperplan" in process, "fast-downward").
     threshold: a belief >= threshold makes an atom true.
     debounce: consecutive readings an atom's new value must show before the state takes it.
+    fall_hold_s: a true atom is dropped only once its consecutive false readings also span
+        this many seconds (0: debounce alone). A skill's beliefs flicker false about atoms it
+        does not act on, and each fall of an atom the plan needs costs a replan; seconds, not
+        readings, since skills read at different rates (scripts/eval_belief_debounce.py).
     skill_timeout_s: a skill whose effects do not hold after this long is stopped (a failure).
     max_replans: replans allowed per goal before the executor gives up.
     max_step_failures: failures of one step from one state before no plan may use it there.
@@ -35,6 +39,7 @@ class ExecutorConfig:
     engine: str = "pyperplan"
     threshold: float = 0.5
     debounce: int = 2
+    fall_hold_s: float = 0.0
     skill_timeout_s: float = 60.0
     max_replans: int = 10
     max_step_failures: int = 2
@@ -52,6 +57,8 @@ class ExecutorConfig:
             raise ValueError(f"threshold must lie in (0, 1), got {self.threshold}")
         if self.debounce < 1:
             raise ValueError(f"debounce must be >= 1 reading, got {self.debounce}")
+        if not self.fall_hold_s >= 0.0:  # also refuses NaN
+            raise ValueError(f"fall_hold_s must be >= 0 s, got {self.fall_hold_s}")
         if not self.skill_timeout_s > 0.0:
             raise ValueError(f"skill_timeout_s must be > 0, got {self.skill_timeout_s}")
         if self.max_replans < 0:

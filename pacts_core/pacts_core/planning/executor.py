@@ -62,7 +62,8 @@ class Executor:
         start = problem.initial_state if initial_state is None else problem.state(initial_state)
         self._tracker = DebouncedState(atoms=problem.atoms, initial=start,
                                        threshold=self.config.threshold,
-                                       debounce=self.config.debounce)
+                                       debounce=self.config.debounce,
+                                       fall_hold_s=self.config.fall_hold_s)
         self._status = PlanState.IDLE
         self._goal: Conditions | None = None
         self._goal_text = ""
@@ -163,6 +164,7 @@ class Executor:
         config = dataclasses.replace(self.config, **changes)  # __post_init__ validates
         self.config = config
         self._tracker.threshold, self._tracker.debounce = config.threshold, config.debounce
+        self._tracker.fall_hold_s = config.fall_hold_s
         return config
 
     def reset_state(self, values: Mapping[str, bool] | Iterable[str]) -> None:
@@ -248,7 +250,7 @@ class Executor:
             return
         if not readings:
             return
-        flips = self._tracker.update(readings, source)
+        flips = self._tracker.update(readings, source, self._now)
         if flips:
             self._emit(EventKind.ATOMS_CHANGED, _names(
                 f"{atom} -> {str(value).lower()}" for atom, value in flips))

@@ -40,8 +40,8 @@ from pacts_ros.spin import spin_nodes
 HOME_AFTER = (EventKind.STEP_SUCCEEDED, EventKind.SKILL_TIMEOUT, EventKind.SKILL_FAULT,
               EventKind.CANCELED)
 # Parameters that take effect while running; the others are read-only.
-LIVE = ("threshold", "debounce", "skill_timeout_s", "max_replans", "max_step_failures",
-        "step_pause_s", "skill_wait_s")
+LIVE = ("threshold", "debounce", "fall_hold_s", "skill_timeout_s", "max_replans",
+        "max_step_failures", "step_pause_s", "skill_wait_s")
 
 
 def parse_skills(text: str) -> dict[str, dict]:
@@ -108,6 +108,9 @@ class PlannerNode(Node):
                               bounds=THRESHOLD_BOUNDS),
             debounce=declare(self, "debounce", 2, "readings a new atom value needs",
                              bounds=(1, 100)),
+            fall_hold_s=declare(self, "fall_hold_s", 0.0, "seconds a true atom must read "
+                                "false before it is dropped (0: debounce alone)",
+                                bounds=(0.0, 60.0)),
             skill_timeout_s=declare(self, "skill_timeout_s", 60.0,
                                     "a skill whose effects do not hold by then has failed",
                                     bounds=(0.1, 3600.0)),
