@@ -5,11 +5,11 @@ closes in front of a block in transit.
 
 From each seeded push_through_<block> start (`transit_start_options`, as scripts/eval_skills.py
 makes them), the transit skill runs and the barrier is closed after --close-at steps. Whenever
-the transit skill's beliefs hold `(barrier_open)` false for 2 steps (the planner's debounce),
-open_barrier runs until its beliefs hold it true for 2 steps, then the transit skill again, as
-the planner would replan (at most --max-recoveries times), all within --max-steps. Reported per
-start: when the closing was seen, whether the barrier was really open each time open_barrier
-stopped, and whether the block got through."""
+the transit skill's beliefs hold `(barrier_open)` false in 2 samples running (row 0 of each, as
+the planner debounces them), open_barrier runs until its beliefs hold it true in 2, then the
+transit skill again, as the planner would replan (at most --max-recoveries times), all within
+--max-steps. Reported per start: when the closing was seen, whether the barrier was really open
+each time open_barrier stopped, and whether the block got through."""
 
 import argparse
 import json
@@ -51,18 +51,20 @@ def recovery_chain(env, policies, seed: int, close_at: int, max_steps: int,
                 row["closed"] = env.unwrapped.perturb("close_barrier")[0]
                 obs, info = env.unwrapped.observe()
                 history[-1] = obs
+            if done():
+                break
+            if k > 0:  # one reading per sample, its row 0: what the planner debounces
+                continue
             # push_through hands over when it believes the barrier closed, open_barrier when it
             # believes it open.
             wanted_open = skill == "open_barrier"
-            run = run + 1 if (beliefs[k][barrier] >= 0.5) == wanted_open else 0
+            run = run + 1 if (beliefs[0][barrier] >= 0.5) == wanted_open else 0
             if run >= DEBOUNCE and (wanted_open or len(row["reopened"]) < max_recoveries):
                 if wanted_open:
                     row["reopened"].append(bool(info["predicates"][barrier]))
                 elif row["seen_at"] is None:
                     row["seen_at"] = steps
                 skill, run = (transit if wanted_open else "open_barrier"), 0
-                break
-            if done():
                 break
     row.update(steps=steps, through=bool(info["predicates"][through]))
     return row

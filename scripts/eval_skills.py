@@ -133,8 +133,13 @@ def main() -> int:
     parser.add_argument("--belief-samples", type=int, default=1,
                         help="joint samples per decision whose beliefs are averaged (the skill "
                         "node's belief_samples); the actions are the first sample's")
+    parser.add_argument("--threshold", type=float, default=0.5,
+                        help="--stop-on beliefs: a belief >= this shows an atom true (the "
+                        "planner's threshold)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
+    if not 0.0 < args.threshold < 1.0:
+        parser.error(f"--threshold must lie in (0, 1), got {args.threshold}")
     if args.hold < 1:
         parser.error(f"--hold must be >= 1 step, got {args.hold}")
     if args.belief_samples < 1:
@@ -164,7 +169,8 @@ def main() -> int:
         result = evaluate_skill(env_id, policy, effects, seeds, options,
                                 max_steps=args.max_steps or max_steps,
                                 execute_steps=args.execute_steps, perturb=perturb,
-                                hold=args.hold, stop_on_beliefs=args.stop_on == "beliefs")
+                                hold=args.hold, stop_on_beliefs=args.stop_on == "beliefs",
+                                threshold=args.threshold)
         print(json.dumps(result), flush=True)
         results.append(result)
     if args.json:

@@ -173,14 +173,14 @@ class Claimer:
 
     skill, n_obs_steps, horizon = "open_barrier", 2, 8
 
-    def __init__(self, pattern: list[bool]):
-        self.pattern, self.calls = pattern, 0
+    def __init__(self, pattern: list[bool], belief: float = 1.0):
+        self.pattern, self.calls, self.belief = pattern, 0, belief
 
     def sample(self, history, seed=None):
         claim = self.pattern[self.calls % len(self.pattern)]
         self.calls += 1
         beliefs = np.zeros((self.horizon, 5))
-        beliefs[:, 0] = float(claim)  # (barrier_open), the env's first atom
+        beliefs[:, 0] = self.belief * claim  # (barrier_open), the env's first atom
         return np.repeat(history[-1][None, :2], self.horizon, 0), beliefs
 
 
@@ -197,6 +197,15 @@ def test_stopping_on_beliefs_counts_samples_as_the_planners_debounce_does():
     flicker = run_skill_from(env, obs, Claimer([True, False]), EFFECTS, 0, max_steps=40,
                              execute_steps=4, hold=2, stop_on_beliefs=True)
     assert not flicker.believed_done and flicker.steps == 40
+
+
+def test_stopping_on_beliefs_reads_them_at_the_planners_threshold():
+    env = gym.make(ENV_ID)
+    for threshold, done in ((0.5, True), (0.8, False)):
+        obs, _ = env.reset(seed=0)
+        episode = run_skill_from(env, obs, Claimer([True], belief=0.7), EFFECTS, 0, max_steps=24,
+                                 execute_steps=4, stop_on_beliefs=True, threshold=threshold)
+        assert episode.believed_done == done and episode.steps == (5 if done else 24)
 
 
 class ScriptedPacker:

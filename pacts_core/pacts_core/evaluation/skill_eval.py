@@ -100,14 +100,16 @@ def run_skill_episode(
     hold: int = 2,
     perturb: tuple[int, str] | None = None,
     stop_on_beliefs: bool = False,
+    threshold: float = 0.5,
 ) -> SkillEpisode:
     """With `stop_on_beliefs`, as the planner ends a step: the skill stops when its beliefs
-    show the effects, the arm goes home (the env's `home_path`, when it has one) and the
-    oracle then judges success; a skill that believes a step early still lets go in place."""
+    (>= `threshold`) show the effects, the arm goes home (the env's `home_path`, when it has
+    one) and the oracle then judges success; a skill that believes a step early still lets go
+    in place."""
     obs, _ = env.reset(seed=seed, options=reset_options)
     episode = run_skill_from(
         env, obs, policy, effects, seed, max_steps, execute_steps, hold,
-        stop_on_beliefs=stop_on_beliefs, perturb=perturb,
+        stop_on_beliefs=stop_on_beliefs, perturb=perturb, threshold=threshold,
     )
     if not (stop_on_beliefs and hasattr(env.unwrapped, "home_path")):
         return episode
@@ -135,13 +137,15 @@ def run_skill_from(
     hold: int = 2,
     stop_on_beliefs: bool = False,
     perturb: tuple[int, str] | None = None,
+    threshold: float = 0.5,
 ) -> SkillEpisode:
     """Runs the skill from the env's current state (`obs`), without a reset. It ends when the
     oracle shows the effects for `hold` steps, or with `stop_on_beliefs` when the skill's own
-    beliefs (>= 0.5) do in `hold` samples running, as the planner's executor ends a step (it
-    debounces row 0 of each sample, RosSkillHandle.beliefs); `success` is the oracle's.
-    `perturb` = (step, kind): after that many steps the env's perturbation `kind` is applied
-    (wherever that falls in the executed chunk) and the skill goes on from the changed state."""
+    beliefs (>= `threshold`, the planner's) do in `hold` samples running, as the planner's
+    executor ends a step (it debounces row 0 of each sample, RosSkillHandle.beliefs);
+    `success` is the oracle's. `perturb` = (step, kind): after that many steps the env's
+    perturbation `kind` is applied (wherever that falls in the executed chunk) and the skill
+    goes on from the changed state."""
     targets = effect_targets(env, effects)
     names = belief_names(env, policy)
     columns = predicate_columns(names, list(env.unwrapped.predicate_names))
@@ -174,7 +178,8 @@ def run_skill_from(
             if not stop_on_beliefs:
                 held = held + 1 if effects_hold(info["predicates"], targets) else 0
             elif k == 0:  # one reading per sample, its row 0: what the planner debounces
-                held = held + 1 if effects_hold(chunk_beliefs[0] >= 0.5, believed_targets) else 0
+                believed = chunk_beliefs[0] >= threshold
+                held = held + 1 if effects_hold(believed, believed_targets) else 0
             if held >= hold:
                 success = effects_hold(info["predicates"], targets)
                 return SkillEpisode(success, steps, np.array(beliefs), np.array(oracle),
