@@ -4,8 +4,8 @@ alarms each debounce lets through, against the delay it adds to seeing a real cl
     .venv/bin/python -P scripts/eval_belief_debounce.py models/push_barrier --seeds 20 \
         --json docs/results/push_barrier_debounce.json
 
-Each PushBarrier skill runs from scripts/eval_skills.py's starts (`transit_start_options`,
-`through_start_options`) with the launch file's
+Each PushBarrier skill but open_barrier runs from eval_skills.py's starts (`skill_starts`:
+`transit_start_options`, `through_start_options`) with the launch file's
 settings (align: 2 executed actions and 8 averaged belief samples per decision; push_through:
 8 and 1). The planner reads row 0 of each sample (RosSkillHandle.beliefs); a false alarm at
 debounce k is a run of at least k readings in a row that believe false an atom the oracle holds
@@ -18,15 +18,13 @@ closing until k in a row believe (barrier_open) false.
 import argparse
 import json
 import sys
-from functools import partial
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from pacts_core.evaluation.skill_eval import belief_names, run_skill_episode
 from pacts_core.inference import load_policy
-from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
-from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
+from sim_bridge.envs.push_barrier import skill_starts
 from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -87,10 +85,7 @@ def main() -> int:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     env = gym.make("PACTS/PushBarrier-v0", max_episode_steps=args.max_steps + 1)
-    skills = {}
-    for b in BLOCK_NAMES:
-        skills[f"push_through_{b}"] = ({f"(through {b})": True}, partial(transit_start_options, b))
-        skills[f"align_{b}"] = ({f"(aligned {b})": True}, partial(through_start_options, b))
+    skills = {s: v for s, v in skill_starts().items() if s != "open_barrier"}
     unknown = sorted(set(args.skills or []) - set(skills))
     if unknown:
         parser.error(f"unknown skills {unknown}; known: {sorted(skills)}")

@@ -30,7 +30,7 @@ mid-chunk, and the rest of that chunk's beliefs are stale.
 
 import argparse
 import json
-from functools import cache, partial
+from functools import cache
 from pathlib import Path
 
 import gymnasium as gym
@@ -42,8 +42,7 @@ from pacts_core.planning.planner import Planner
 from pacts_ros.compose_eval import all_goals, goal_text
 from pacts_ros.nodes.planner_node import parse_skills, step_order
 from pacts_ros.paths import shared_file
-from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
-from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
+from sim_bridge.envs.push_barrier import skill_starts as push_barrier_skills
 from tqdm import tqdm
 
 import sim_bridge  # noqa: F401  (registers the gymnasium ids)
@@ -64,25 +63,6 @@ def cube_skills():
                            f"(holding {c})": False}, starts(c)) for c in COLORS}
 
 
-def push_skills(start: str = "scene"):
-    """open_barrier from a fresh scene; push_through_<b> with the barrier open and the block on
-    the start side; align_<b> from `through` starts (the block just past the gap: what an
-    alignment skill meets after a transit), with `start` "closed" the barrier closed (what a
-    closing mid-plan leaves it)."""
-    def align_starts(block):
-        def options(seed: int) -> dict:
-            return through_start_options(block, seed) | (
-                {"barrier_open": False} if start == "closed" else {})
-        return options
-
-    skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
-    for b in BLOCK_NAMES:
-        skills[f"push_through_{b}"] = ({f"(through {b})": True},
-                                       partial(transit_start_options, b))
-        skills[f"align_{b}"] = ({f"(aligned {b})": True}, align_starts(b))
-    return skills
-
-
 def pick_place_skills(start: str = "scene"):
     """pick_place_<object>: the object in the start bin, each other one in its own bin with
     probability 1/2; with `start` "full", all four in the start bin (a composed goal's start)."""
@@ -100,7 +80,7 @@ def pick_place_skills(start: str = "scene"):
 
 ENVS = {
     "cube_packing": ("PACTS/CubePacking-v0", cube_skills, 200),
-    "push_barrier": ("PACTS/PushBarrier-v0", push_skills, 800),
+    "push_barrier": ("PACTS/PushBarrier-v0", push_barrier_skills, 800),
     "robosuite_pick_place": ("PACTS/RobosuitePickPlace-v0", pick_place_skills, 400),
 }
 

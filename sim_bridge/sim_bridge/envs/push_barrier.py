@@ -8,6 +8,8 @@ polygon that the block covers; it is 1.0 exactly when both blocks are aligned.
 Predicates (the oracle): (barrier_open), (through t), (through l), (aligned t), (aligned l).
 """
 
+from functools import partial
+
 import gymnasium as gym
 import numpy as np
 import shapely
@@ -56,6 +58,24 @@ def through_start_options(block: str, seed: int) -> dict:
         "aligned": others if other == 2 else [],
     }
 
+
+def skill_starts(start: str = "scene") -> dict:
+    """skill -> (its effects, seed -> reset options): open_barrier from a fresh scene;
+    push_through_<b> from `transit_start_options`; align_<b> from `through_start_options`, with
+    `start` "closed" the barrier closed (what a closing mid-plan leaves it). The offline
+    evaluations' starts (scripts/eval_skills.py, scripts/eval_belief_debounce.py)."""
+    def align_starts(block):
+        def options(seed: int) -> dict:
+            return through_start_options(block, seed) | (
+                {"barrier_open": False} if start == "closed" else {})
+        return options
+
+    skills = {"open_barrier": ({"(barrier_open)": True}, lambda seed: None)}
+    for b in BLOCK_NAMES:
+        skills[f"push_through_{b}"] = ({f"(through {b})": True},
+                                       partial(transit_start_options, b))
+        skills[f"align_{b}"] = ({f"(aligned {b})": True}, align_starts(b))
+    return skills
 
 class PushBarrierEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
