@@ -8,7 +8,8 @@ the expert's frames are written, as monolithic demonstrations (a LeRobot v3 data
 `pacts segment` cuts like any other: the skill's segments then start from states the learned
 skill reaches and the expert never does on its own (a block pushed past its goal, stuck in the
 gap), which is what DAgger adds to behaviour cloning. An episode ends the step the skill's
-effect holds (the block through, or aligned). Attempts where the skill already reached its
+effect holds (the block through, or aligned), or `--after` steps later for `pacts segment
+--keep-after`. Attempts where the skill already reached its
 effect, or the expert fails, are skipped.
 
     .venv/bin/python -P scripts/record_corrections.py models/push_barrier/align_t \
@@ -83,6 +84,9 @@ def main() -> int:
     parser.add_argument("--close-in-lead-in", type=float, default=0.0, metavar="FRACTION",
                         help="episodes whose lead-in ends with the barrier closed at a seeded "
                         "step (push_through only)")
+    parser.add_argument("--after", type=int, default=0, metavar="STEPS",
+                        help="steps the expert goes on past the effect (for `pacts segment "
+                        "--keep-after`: the beliefs see the state past it)")
     args = parser.parse_args()
     policy = load_policy(args.skill, compile="trace")
     if policy.skill not in SKILLS[1:]:
@@ -92,6 +96,8 @@ def main() -> int:
         parser.error(f"--lead-in must be 1 <= MIN <= MAX, got {args.lead_in}")
     if not 0.0 <= args.close_in_lead_in <= 1.0:
         parser.error(f"--close-in-lead-in must be in [0, 1], got {args.close_in_lead_in}")
+    if args.after < 0:
+        parser.error(f"--after must be >= 0 steps, got {args.after}")
     kind, block = policy.skill.rsplit("_", 1)
     effect, starts = ((f"(aligned {block})", through_start_options) if kind == "align"
                       else (f"(through {block})", transit_start_options))
@@ -110,6 +116,7 @@ def main() -> int:
             reset_options=starts(block, s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
             until=effect,
+            after=args.after,
         ),
         env_kwargs={"max_episode_steps": EPISODE_STEPS},
         attempts_per_episode=ATTEMPTS_PER_EPISODE,

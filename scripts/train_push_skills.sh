@@ -14,7 +14,7 @@
 # encoder, 20 000 + 10 000 steps, the goal frame with its `fine` channels, on alignment demonstrations
 # that go on 12 steps past alignment, segmented keeping those frames: their actions get no loss,
 # their beliefs do; then 10 000 steps more with alignments that start with the barrier closed;
-# models/push_barrier/MODEL_CARD.md).
+# then a DAgger round of 800 corrections; models/push_barrier/MODEL_CARD.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -51,13 +51,15 @@ train() {  # skill config steps dataset [--set overrides]
     train.steps="$3" "${@:5}"
   $P export "$W/runs/$1/last" "models/push_barrier/$1"
 }
-correct() {  # round skill config lead-in-checkpoint init dataset frame [recorder args]: a DAgger
-  # round (corrections from the lead-in checkpoint's states), then a 10 000-step fine-tune
-  local c="$W/corr$1_$2"
+correct() {  # round skill config lead-in-checkpoint init dataset frame after [recorder args]: a
+  # DAgger round (corrections from the lead-in checkpoint's states, the expert going on `after`
+  # steps past the effect, those frames kept by the segmenter), then a 10 000-step fine-tune
+  local c="$W/corr$1_$2" keep=()
+  [ "$8" -gt 0 ] && keep=(--keep-after "$8")
   [ -d "$c" ] || .venv/bin/python -P scripts/record_corrections.py "$4" --out "$c" \
-    --lead-in 20 300 "${@:8}"
+    --lead-in 20 300 --after "$8" "${@:9}"
   [ -d "${c}_skills" ] || $P segment "$c" --pddl pddl/push_barrier \
-    --from-oracle observation.predicates --output-dir "${c}_skills" --min-hold 1
+    --from-oracle observation.predicates --output-dir "${c}_skills" --min-hold 1 "${keep[@]}"
   $P train --config "configs/push_barrier/$3" --set dataset="[$6, ${c}_skills/$2]" \
     output="$W/runs/$2_dagger$1" skill="$2" train.steps=10000 train.lr=3e-4 init="$5" "$7"
   $P export "$W/runs/$2_dagger$1/last" "models/push_barrier/$2"
@@ -68,12 +70,12 @@ for b in t l; do
   train "push_through_$b" transit_skill_mlp.yaml "$TRANSIT_STEPS" "[$data]" "$(frame $b)"
   correct 1 "push_through_$b" transit_skill_mlp.yaml \
     "$W/runs/push_through_$b/checkpoints/step_0030000" "$W/runs/push_through_$b/last" "$data" \
-    "$(frame $b)" --episodes 400 --seed 30000
+    "$(frame $b)" 0 --episodes 400 --seed 30000
   # the T's second round, from the first round's states, half its lead-ins ending in a closing
   # (the T through in 29 / 40 and 19 / 20 against 27 / 40 and 15 / 20; for the L within noise)
   [ "$b" = t ] && correct 2 push_through_t transit_skill_mlp.yaml \
     "$W/runs/push_through_t_dagger1/last" "$W/runs/push_through_t_dagger1/last" "$data" \
-    "$(frame $b)" --episodes 500 --seed 31000 --close-in-lead-in 0.5
+    "$(frame $b)" 0 --episodes 500 --seed 31000 --close-in-lead-in 0.5
   data="$W/through_after_keep12_skills/align_$b, $W/demos_keep12_skills/align_$b"
   train "align_$b" align_skill_mlp.yaml "$ALIGN_STEPS" "[$data]" "$(frame $b ", fine: [4.0, 0.05]")"
   # 10 000 more steps at lr 3e-4 from those weights (18 / 40 against 10 / 40 for the T)
@@ -86,5 +88,11 @@ for b in t l; do
     --set dataset="[$data, $W/through_closed_keep12_skills/align_$b]" \
     output="$W/runs/align_${b}_closed" skill="align_$b" train.steps=10000 train.lr=3e-4 \
     init="$W/runs/align_${b}_more/last" "$(frame $b ", fine: [4.0, 0.05]")"
-  $P export "$W/runs/align_${b}_closed/last" "models/push_barrier/align_$b"
+  # a DAgger round: 800 corrections from that skill's states, run as the launch file runs it (2
+  # actions per chunk), the expert going on 12 steps past alignment (T 28 / 40 against 17, L 38
+  # against 30)
+  corr_seed=32000; [ "$b" = l ] && corr_seed=33000
+  correct 1 "align_$b" align_skill_mlp.yaml "$W/runs/align_${b}_closed/last" \
+    "$W/runs/align_${b}_closed/last" "$data, $W/through_closed_keep12_skills/align_$b" \
+    "$(frame $b ", fine: [4.0, 0.05]")" 12 --episodes 800 --seed "$corr_seed" --execute-steps 2
 done

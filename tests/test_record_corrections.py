@@ -68,3 +68,21 @@ def test_a_closing_is_refused_for_align(tmp_path):
     result = run(MODELS / "align_t", "--out", tmp_path / "x", "--episodes", "1",
                  "--close-in-lead-in", "0.5")
     assert result.returncode == 2 and "push_through" in result.stderr
+
+
+def test_after_keeps_the_expert_going_past_the_effect(tmp_path):
+    out = tmp_path / "corrections"  # seed 30003: the L not aligned, so the task goes on
+    result = run(MODELS / "align_t", "--out", out, "--episodes", "1", "--seed", "30003",
+                 "--lead-in", "24", "24", "--after", "5")
+    assert result.returncode == 0, result.stderr
+    ds = LeRobotDataset(out)
+    labels = ds.episode(0)["observation.predicates"]
+    aligned = ds.features["observation.predicates"]["names"].index("(aligned t)")
+    first = int(np.argmax(labels[:, aligned]))
+    assert labels[first, aligned] == 1
+    assert len(labels) - 1 - first == 5  # the step it first holds, then 5 more frames
+
+
+def test_a_negative_after_is_refused(tmp_path):
+    result = run(MODELS / "align_t", "--out", tmp_path / "x", "--episodes", "1", "--after", "-1")
+    assert result.returncode == 2 and "--after" in result.stderr
