@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import sim_bridge.envs  # noqa: F401  (registers the gymnasium ids)
 from pacts_core.inference import load_policy
-from sim_bridge.envs.push_barrier import through_start_options, transit_start_options
+from sim_bridge.envs.push_barrier import skill_starts
 from sim_bridge.envs.push_barrier_layout import BLOCK_NAMES
 from sim_bridge.experts.demo_writer import demo_features, write_demos
 from sim_bridge.experts.push_barrier import (
@@ -99,8 +99,8 @@ def main() -> int:
     if args.after < 0:
         parser.error(f"--after must be >= 0 steps, got {args.after}")
     kind, block = policy.skill.rsplit("_", 1)
-    effect, starts = ((f"(aligned {block})", through_start_options) if kind == "align"
-                      else (f"(through {block})", transit_start_options))
+    effects, starts = skill_starts()[policy.skill]  # the skill's evaluation starts
+    (effect,) = effects
     if args.close_in_lead_in and kind == "align":
         parser.error("--close-in-lead-in is for push_through skills: align needs no gate")
     lead_in = LeadIn(policy, effect, tuple(args.lead_in), args.execute_steps,
@@ -113,7 +113,7 @@ def main() -> int:
         features=lambda u: demo_features(u, "observation.predicates", False, skill_index),
         episode=lambda env, s: demonstration(
             env, PushBarrierExpert(seed=s), seed=s, order=order,
-            reset_options=starts(block, s),
+            reset_options=starts(s),
             lead_in=lambda env, obs: lead_in(env, obs, s),
             until=effect,
             after=args.after,

@@ -63,7 +63,8 @@ def skill_starts(start: str = "scene") -> dict:
     """skill -> (its effects, seed -> reset options): open_barrier from a fresh scene;
     push_through_<b> from `transit_start_options`; align_<b> from `through_start_options`, with
     `start` "closed" the barrier closed (what a closing mid-plan leaves it). The offline
-    evaluations' starts (scripts/eval_skills.py, scripts/eval_belief_debounce.py)."""
+    evaluations' starts (scripts/eval_skills.py, eval_belief_debounce.py) and the corrections'
+    (scripts/record_corrections.py)."""
     def align_starts(block):
         def options(seed: int) -> dict:
             return through_start_options(block, seed) | (
@@ -76,6 +77,7 @@ def skill_starts(start: str = "scene") -> dict:
                                        partial(transit_start_options, b))
         skills[f"align_{b}"] = ({f"(aligned {b})": True}, align_starts(b))
     return skills
+
 
 class PushBarrierEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
